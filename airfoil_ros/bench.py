@@ -1,0 +1,164 @@
+# Copyright 2026 airfoil_ros developers
+# SPDX-License-Identifier: Apache-2.0
+"""Benchmarks of the model (figures printed by ``airfoil-ros bench``).
+
+Every figure is measured several times in one run and reported as the median
+and the best, since the machine is shared and noisy; ratios compare cases
+measured side by side.
+"""
+
+import math
+import resource
+import statistics
+import time
+import tracemalloc
+
+from airfoil_ros.model import AirfoilParams, decay_rates, Model, simulate
+import numpy as np
+from scipy.integrate import solve_ivp
+
+
+def _repeat(function, repeats):
+    """Run ``function`` ``repeats`` times; return its last result and the times [s]."""
+    times = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        result = function()
+        times.append(time.perf_counter() - start)
+    return result, times
+
+
+def _summary(times, per):
+    """(median, best) of ``per / time`` for a list of times."""
+    return per / statistics.median(times), per / min(times)
+
+
+def step_cost(params, varying_mach, steps=200_000, repeats=5):
+    """Microseconds per ``Model.step`` (median, best), constant or varying Mach."""
+    dt = 1e-3
+    model = Model(params, dt)
+    phase = np.arange(steps) * dt * 2 * math.pi * 5.0
+    alpha = (0.05 * np.sin(phase)).tolist()
+    q = (0.01 * np.cos(phase)).tolist()
+    mach = (0.5 + 0.2 * np.sin(phase / 5) if varying_mach else np.full(steps, 0.5)).tolist()
+
+    def run():
+        step = model.step
+        model.reset()
+        for a, b, m in zip(alpha, q, mach):
+            step(a, b, m)
+
+    _, times = _repeat(run, repeats)
+    return tuple(1e6 / rate for rate in _summary(times, steps))
+
+
+def pitch_case(params, mach, k, cycles, samples_per_cycle):
+    """Harmonic pitch about c/4 (1 deg amplitude) sampled uniformly."""
+    omega = 2.0 * k * mach * params.speed_of_sound / params.chord
+    n = cycles * samples_per_cycle + 1
+    t = np.arange(n) * (2 * math.pi / omega / samples_per_cycle)
+    amplitude = math.radians(1.0)
+    alpha = amplitude * np.sin(omega * t)
+    q = amplitude * 2.0 * k * np.cos(omega * t)
+    return t, alpha, q, omega, amplitude
+
+
+def simulate_rate(params, varying_mach, samples=1_000_000, repeats=5):
+    """``simulate`` samples per second (median, best)."""
+    t, alpha, q, _, _ = pitch_case(params, 0.5, 0.1, samples // 100, 100)
+    mach = 0.5 + 0.2 * np.sin(2 * math.pi * t / t[-1] * 50) if varying_mach else 0.5
+    _, times = _repeat(lambda: simulate(params, t, alpha, q, mach), repeats)
+    return _summary(times, t.size)
+
+
+def solve_ivp_ratio(params, repeats=3):
+    """Speed of ``simulate`` against LSODA at equal or better accuracy.
+
+    Case: harmonic pitch at M = 0.5, k = 0.1, 100 samples a cycle for 200
+    cycles, from equilibrium. Reference: LSODA at rtol = atol = 1e-12. Our error
+    is measured against it; LSODA's tolerance is then tightened by decades until
+    its error is no larger, and both are timed.
+    """
+    mach, k = 0.5, 0.1
+    t, alpha, q, omega, amplitude = pitch_case(params, mach, k, 200, 100)
+    lam = np.array(decay_rates(params, mach))
+    driver = np.array([0, 0, 1, 2, 1, 1, 2, 2])
+
+    def drive(time_s):
+        a = amplitude * np.sin(omega * time_s)
+        rate = amplitude * 2.0 * k * np.cos(omega * time_s)
+        return np.array([a + 0.5 * rate, a, rate])[driver]
+
+    def rhs(time_s, z):
+        return lam * (z - drive(time_s))
+
+    def lsoda(tol):
+        solution = solve_ivp(rhs, (t[0], t[-1]), drive(t[0]), method='LSODA', t_eval=t,
+                             rtol=tol, atol=tol * 1e-2)
+        z = solution.y
+        cn_alpha = params.lift_slope(mach)
+        return (cn_alpha * (params.a1 * z[0] + params.a2 * z[1])
+                + 4.0 / mach * (alpha - z[2]) + (q - z[3]) / mach)
+
+    reference = lsoda(1e-12)
+    scale = np.max(np.abs(reference))
+    ours, our_times = _repeat(lambda: simulate(params, t, alpha, q, mach).cn, repeats)
+    our_error = np.max(np.abs(ours - reference)) / scale
+    tol = 1e-3
+    while True:
+        theirs, their_times = _repeat(lambda: lsoda(tol), repeats)
+        their_error = np.max(np.abs(theirs - reference)) / scale
+        if their_error <= our_error or tol < 1e-11:
+            break
+        tol /= 10
+    return {
+        'samples': t.size, 'our_error': our_error, 'lsoda_error': their_error,
+        'lsoda_rtol': tol, 'our_s': min(our_times), 'lsoda_s': min(their_times),
+        'ratio': min(their_times) / min(our_times),
+    }
+
+
+def simulate_memory(params, samples=10_000_000):
+    """Peak memory of ``simulate`` over ``samples`` varying-Mach samples [bytes].
+
+    Returns (inputs, peak during the call above the inputs, process max RSS).
+    """
+    tracemalloc.start()
+    t, alpha, q, _, _ = pitch_case(params, 0.5, 0.1, samples // 100, 100)
+    mach = 0.5 + 0.2 * np.sin(2 * math.pi * t / t[-1] * 50)
+    inputs, _ = tracemalloc.get_traced_memory()
+    tracemalloc.reset_peak()
+    loads = simulate(params, t, alpha, q, mach)
+    _, peak = tracemalloc.get_traced_memory()
+    tracemalloc.stop()
+    del loads
+    max_rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+    return inputs, peak - inputs, max_rss
+
+
+def run_model_benchmarks(print_line=print, repeats=5):
+    """Print the model's figures against the targets of issue 2."""
+    params = AirfoilParams()
+    print_line('airfoil_ros model benchmark (median and best of '
+               f'{repeats} runs; chord {params.chord} m, a {params.speed_of_sound} m/s)')
+    for varying, target in ((False, 5.0), (True, 10.0)):
+        median, best = step_cost(params, varying, repeats=repeats)
+        label = 'varying Mach' if varying else 'constant Mach'
+        print_line(f'  Model.step, {label:13s}: {median:6.2f} us median, {best:6.2f} us best'
+                   f'   (target <= {target:.0f} us)')
+    for varying, target in ((False, 5.0), (True, 1.0)):
+        median, best = simulate_rate(params, varying, repeats=repeats)
+        label = 'varying Mach' if varying else 'constant Mach'
+        print_line(f'  simulate 1e6,  {label:13s}: {median / 1e6:6.2f} M samples/s median, '
+                   f'{best / 1e6:6.2f} best   (target >= {target:.0f} M/s)')
+    ratio = solve_ivp_ratio(params, repeats=max(1, repeats // 2))
+    print_line(f"  vs solve_ivp LSODA ({ratio['samples']} samples, pitch M 0.5 k 0.1): "
+               f"simulate {ratio['our_s'] * 1e3:.2f} ms at error {ratio['our_error']:.1e}, "
+               f"LSODA rtol {ratio['lsoda_rtol']:.0e} {ratio['lsoda_s'] * 1e3:.1f} ms at "
+               f"error {ratio['lsoda_error']:.1e}: {ratio['ratio']:.0f}x faster "
+               '(target >= 100x)')
+    inputs, peak, max_rss = simulate_memory(params)
+    print_line(f'  simulate 1e7 varying Mach: inputs {inputs / 2**20:.0f} MiB, peak during '
+               f'the call {peak / 2**20:.0f} MiB (result and working set), total '
+               f'{(inputs + peak) / 2**20:.0f} MiB, process max RSS {max_rss / 2**20:.0f} MiB '
+               '(target < 1024 MiB)')

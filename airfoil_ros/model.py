@@ -1,0 +1,708 @@
+# Copyright 2026 airfoil_ros developers
+# SPDX-License-Identifier: Apache-2.0
+"""Leishman-Nguyen state-space model of attached, compressible unsteady airloads.
+
+Pure numpy/scipy (no ROS). The specification is ``shared/MODEL.md``: Leishman &
+Nguyen, AIAA J. 28(5), 1990, with the scan's transcription errors corrected.
+
+Eight first-order states in the *lagged-angle* form ``z_i' = lam_i (z_i - v_i)``,
+where ``v_i`` is the state's driving input (``alpha_34 = alpha + q/2``, ``alpha``
+or ``q``). Each ``z_i`` is its input seen through a first-order lag, so when the
+Mach number changes in time the lags carry over and only the explicit Mach
+factors of the outputs change.
+
+Units: SI and radians (REP 103). ``q = alpha_dot c / V`` is nondimensional,
+distance ``S = 2 V t / c`` is in semichords, ``k = omega c / (2 V)``.
+"""
+
+from bisect import bisect_right
+from dataclasses import dataclass, fields
+import math
+from typing import NamedTuple, Optional, Tuple, Union
+
+from airfoil_ros.incompressible import jones_indicial, jones_matrices, theodorsen
+import numpy as np
+from scipy.signal import lfilter
+
+__all__ = [
+    'AirfoilParams', 'Airloads', 'MachTable', 'Model', 'ModelInputError', 'ModelState',
+    'ParameterError', 'frequency_response', 'indicial_response', 'jones_indicial',
+    'jones_matrices', 'matrices', 'simulate', 'theodorsen',
+]
+
+STATE_NAMES = ('circ_1', 'circ_2', 'nc_alpha', 'nc_q', 'nc_m_alpha_1', 'nc_m_alpha_2',
+               'circ_m_q', 'nc_m_q')
+
+# Which input drives each state: 0 = alpha_34, 1 = alpha, 2 = q (MODEL.md table).
+_DRIVER = (0, 0, 1, 2, 1, 1, 2, 2)
+# v = S u maps u = [alpha, q] to the eight driving inputs (alpha_34 = alpha + q/2).
+_INPUT_MAP = np.array([[1.0, 0.5], [1.0, 0.5], [1.0, 0.0], [0.0, 1.0],
+                       [1.0, 0.0], [1.0, 0.0], [0.0, 1.0], [0.0, 1.0]])
+# Below this |lam h| the first-order-hold weight uses its Taylor series.
+_SERIES_LIMIT = 1e-2
+# Samples per chunk in simulate(): bounds the working memory (about 2 MB a state array).
+_CHUNK = 1 << 16
+
+
+class ParameterError(ValueError):
+    """An airfoil parameter is outside its valid range."""
+
+
+class ModelInputError(ValueError):
+    """An input sample (alpha, q, Mach, time) is outside its valid range."""
+
+
+def _check_finite(name, value):
+    array = np.asarray(value, dtype=float)
+    if not np.all(np.isfinite(array)):
+        bad = array[~np.isfinite(array)].flat[0] if array.ndim else float(array)
+        raise ModelInputError(f'{name} = {bad} is not finite: expected a finite number')
+    return array
+
+
+@dataclass(frozen=True)
+class MachTable:
+    """A quantity measured against Mach number, linearly interpolated.
+
+    Parameters
+    ----------
+    mach : tuple of float
+        Strictly increasing Mach numbers inside (0, 1).
+    value : tuple of float
+        The quantity at each Mach number (same length, finite).
+    """
+
+    mach: Tuple[float, ...]
+    value: Tuple[float, ...]
+
+    def __post_init__(self):
+        mach = tuple(float(m) for m in self.mach)
+        value = tuple(float(v) for v in self.value)
+        if len(mach) != len(value) or len(mach) < 2:
+            raise ParameterError(
+                f'a Mach table needs at least 2 (mach, value) pairs of equal length, '
+                f'got {len(mach)} Mach numbers and {len(value)} values')
+        for m in mach:
+            if not 0.0 < m < 1.0:
+                raise ParameterError(f'Mach table entry mach = {m} is outside (0, 1)')
+        for low, high in zip(mach, mach[1:]):
+            if not high > low:
+                raise ParameterError(
+                    f'Mach table must be strictly increasing: {high} follows {low}')
+        for v in value:
+            if not math.isfinite(v):
+                raise ParameterError(f'Mach table value {v} is not finite')
+        object.__setattr__(self, 'mach', mach)
+        object.__setattr__(self, 'value', value)
+
+    @classmethod
+    def from_pairs(cls, pairs):
+        """Build from ``[(mach, value), ...]``."""
+        pairs = list(pairs)
+        return cls(tuple(p[0] for p in pairs), tuple(p[1] for p in pairs))
+
+    def __call__(self, mach):
+        """Interpolate linearly at ``mach`` (float or array); no extrapolation."""
+        if isinstance(mach, float):
+            i = min(max(bisect_right(self.mach, mach), 1), len(self.mach) - 1)
+            m0, m1 = self.mach[i - 1], self.mach[i]
+            v0, v1 = self.value[i - 1], self.value[i]
+            return v0 + (v1 - v0) * (mach - m0) / (m1 - m0)
+        return np.interp(mach, self.mach, self.value)
+
+
+def _as_table_or_number(name, value, allow_none=False):
+    if value is None and allow_none:
+        return None
+    if isinstance(value, MachTable):
+        return value
+    if isinstance(value, (int, float)) and not isinstance(value, bool):
+        if not math.isfinite(value):
+            raise ParameterError(f'{name} = {value} is not finite')
+        return float(value)
+    try:
+        return MachTable.from_pairs(value)
+    except (TypeError, IndexError) as error:
+        raise ParameterError(
+            f'{name} = {value!r}: expected a number or a list of (mach, value) pairs'
+        ) from error
+
+
+@dataclass(frozen=True)
+class AirfoilParams:
+    """Airfoil, flow and indicial-function parameters (validated on construction).
+
+    Parameters
+    ----------
+    chord : float
+        Chord c [m], > 0.
+    speed_of_sound : float
+        Speed of sound a [m/s], > 0.
+    cn_alpha : None, float or MachTable
+        Lift-curve slope C_N_alpha [1/rad]. None: linear theory ``2 pi / beta``.
+        A table (or a list of ``(mach, slope)`` pairs) of measured slopes is
+        interpolated linearly in Mach.
+    x_ac : float or MachTable
+        Aerodynamic centre [fraction of chord from the leading edge].
+    kr : float
+        Factor on the noncirculatory time constants (0.75: the paper's 25 %
+        reduction; 1: the theoretical values matching Lomax's initial slopes).
+    a1, a2, b1, b2 : float
+        Circulatory indicial lift ``1 - A1 exp(-b1 beta^2 S) - A2 exp(-b2 beta^2 S)``.
+    a3, a4, b3, b4 : float
+        Noncirculatory moment ``A3 exp(-t/(b3 K_aM T_I)) + A4 exp(-t/(b4 K_aM T_I))``.
+    b5 : float
+        Circulatory pitch-rate moment ``1 - exp(-b5 beta^2 S)``.
+    mach_min, mach_max : float
+        Mach range the model accepts [-], inside [0, 1]; Mach must also lie
+        strictly inside (0, 1) and inside the range every table covers.
+    """
+
+    chord: float = 0.3
+    speed_of_sound: float = 340.3
+    cn_alpha: Optional[Union[float, MachTable]] = None
+    x_ac: Union[float, MachTable] = 0.25
+    kr: float = 0.75
+    a1: float = 0.3
+    a2: float = 0.7
+    b1: float = 0.14
+    b2: float = 0.53
+    a3: float = 1.5
+    a4: float = -0.5
+    b3: float = 0.25
+    b4: float = 0.1
+    b5: float = 0.5
+    mach_min: float = 0.0
+    mach_max: float = 1.0
+
+    def __post_init__(self):
+        object.__setattr__(self, 'cn_alpha',
+                           _as_table_or_number('cn_alpha', self.cn_alpha, allow_none=True))
+        object.__setattr__(self, 'x_ac', _as_table_or_number('x_ac', self.x_ac))
+        for item in fields(self):
+            if item.name in ('cn_alpha', 'x_ac'):
+                continue
+            value = getattr(self, item.name)
+            if isinstance(value, bool) or not isinstance(value, (int, float)):
+                raise ParameterError(f'{item.name} = {value!r}: expected a number')
+            if not math.isfinite(value):
+                raise ParameterError(f'{item.name} = {value} is not finite')
+            object.__setattr__(self, item.name, float(value))
+        for name in ('chord', 'speed_of_sound', 'kr', 'b1', 'b2', 'b3', 'b4', 'b5'):
+            if getattr(self, name) <= 0.0:
+                raise ParameterError(f'{name} = {getattr(self, name)} must be > 0')
+        if not 0.0 <= self.mach_min < self.mach_max <= 1.0:
+            raise ParameterError(
+                f'Mach limits [{self.mach_min}, {self.mach_max}] must satisfy '
+                f'0 <= mach_min < mach_max <= 1')
+        low, high = self.mach_range
+        if not low < high:
+            raise ParameterError(
+                f'the Mach tables and limits leave no valid Mach range '
+                f'(from {low} to {high})')
+
+    @property
+    def mach_range(self):
+        """(low, high): the closed Mach range covered by the limits and the tables."""
+        low, high = self.mach_min, self.mach_max
+        for table in (self.cn_alpha, self.x_ac):
+            if isinstance(table, MachTable):
+                low, high = max(low, table.mach[0]), min(high, table.mach[-1])
+        return low, high
+
+    def check_mach(self, mach):
+        """Raise ModelInputError unless every ``mach`` is finite and in range."""
+        array = _check_finite('mach', mach)
+        low, high = self.mach_range
+        bad = (array <= 0.0) | (array >= 1.0) | (array < low) | (array > high)
+        if np.any(bad):
+            value = array[bad].flat[0] if array.ndim else float(array)
+            raise ModelInputError(
+                f'mach = {value} is outside the valid range [{low}, {high}] '
+                f'(the model needs 0 < M < 1, and the Mach tables and limits)')
+        return array
+
+    def lift_slope(self, mach):
+        """C_N_alpha at ``mach`` [1/rad] (float or array)."""
+        if self.cn_alpha is None:
+            return 2.0 * math.pi / (1.0 - mach * mach) ** 0.5
+        if isinstance(self.cn_alpha, MachTable):
+            return self.cn_alpha(mach)
+        return self.cn_alpha + 0.0 * mach
+
+    def aerodynamic_centre(self, mach):
+        """x_ac at ``mach`` [fraction of chord] (float or array)."""
+        if isinstance(self.x_ac, MachTable):
+            return self.x_ac(mach)
+        return self.x_ac + 0.0 * mach
+
+
+def decay_rates(params, mach):
+    """Return the eight eigenvalues lam_i [1/s] at Mach ``mach`` (float or array).
+
+    Only arithmetic operators are used, so this serves floats (the stepper) and
+    arrays (``simulate``) alike. Time constants from MODEL.md:
+    ``K_a = kr / ((1-M) + pi beta M^2 s)``, ``K_q = kr / ((1-M) + 2 pi beta M^2 s)``
+    with ``s = A1 b1 + A2 b2``; ``K_aM = kr (A3 b4 + A4 b3) / (b3 b4 (1-M))``;
+    ``K_qM = 7 kr / (15 (1-M) + 3 pi beta M^2 b5)``; ``T_I = c/a``; ``w = 2V/c``.
+
+    Returns
+    -------
+    tuple of 8 floats or arrays
+    """
+    p = params
+    beta2 = 1.0 - mach * mach
+    beta = beta2 ** 0.5
+    w = 2.0 * mach * p.speed_of_sound / p.chord
+    t_i = p.chord / p.speed_of_sound
+    s = p.a1 * p.b1 + p.a2 * p.b2
+    m2 = mach * mach
+    k_a = p.kr / ((1.0 - mach) + math.pi * beta * m2 * s)
+    k_q = p.kr / ((1.0 - mach) + 2.0 * math.pi * beta * m2 * s)
+    k_am = p.kr * (p.a3 * p.b4 + p.a4 * p.b3) / (p.b3 * p.b4 * (1.0 - mach))
+    k_qm = p.kr * 7.0 / (15.0 * (1.0 - mach) + 3.0 * math.pi * beta * m2 * p.b5)
+    return (-p.b1 * beta2 * w, -p.b2 * beta2 * w, -1.0 / (k_a * t_i), -1.0 / (k_q * t_i),
+            -1.0 / (p.b3 * k_am * t_i), -1.0 / (p.b4 * k_am * t_i), -p.b5 * beta2 * w,
+            -1.0 / (k_qm * t_i))
+
+
+def _ramp_weight_series(r):
+    # (e^r - 1 - r) / r = r/2 + r^2/6 + r^3/24 + ...; truncation error < 1e-16 relative
+    # for |r| < 1e-2. Arithmetic only: serves floats and arrays.
+    return r * (1 / 2 + r * (1 / 6 + r * (1 / 24 + r * (1 / 120 + r * (1 / 720 + r / 5040)))))
+
+
+def _hold_weights(rate, h):
+    """First-order-hold weights of ``z' = lam (z - v)`` over a step h (float inputs).
+
+    Exact solution for v linear from v0 to v1 across the step, with r = lam h:
+    ``z1 = e^r z0 + (1 - e^r) v0 - (v1 - v0) (e^r - 1 - r)/r``
+    ``   = E z0 + P v0 + Q v1`` with ``E = e^r``, ``Q = -(e^r - 1 - r)/r``, ``P = 1 - E - Q``.
+    """
+    r = rate * h
+    ramp = _ramp_weight_series(r) if abs(r) < _SERIES_LIMIT else (math.expm1(r) - r) / r
+    decay = math.exp(r)
+    return decay, 1.0 - decay + ramp, -ramp
+
+
+def _hold_weights_array(rates, h):
+    """Vectorized ``_hold_weights`` for arrays of rates and steps."""
+    r = rates * h
+    small = np.abs(r) < _SERIES_LIMIT
+    r_safe = np.where(small, 1.0, r)
+    ramp = np.where(small, _ramp_weight_series(r), (np.expm1(r_safe) - r_safe) / r_safe)
+    decay = np.exp(r)
+    return decay, 1.0 - decay + ramp, -ramp
+
+
+class Airloads(NamedTuple):
+    """Airload coefficients (floats, or arrays from ``simulate``).
+
+    Attributes
+    ----------
+    cn : normal force coefficient C_N [-]
+    cm : quarter-chord pitching moment coefficient C_M [-], positive nose-up
+    cc : chord force coefficient C_C [-], positive toward the leading edge
+    cd : pressure drag coefficient C_D [-]
+    """
+
+    cn: float
+    cm: float
+    cc: float
+    cd: float
+
+
+def _loads(params, z, alpha, q, mach, cn_alpha, x_ac, sin, cos):
+    # Output equations of the lagged-angle form (MODEL.md); arithmetic only, so z
+    # may hold floats or arrays. The (alpha - z3) etc. terms are the noncirculatory
+    # state derivatives, hence the direct feedthrough D.
+    p = params
+    inv_m = 1.0 / mach
+    alpha_e = p.a1 * z[0] + p.a2 * z[1]
+    cn_c = cn_alpha * alpha_e
+    cn = cn_c + 4.0 * inv_m * (alpha - z[2]) + inv_m * (q - z[3])
+    cm = ((0.25 - x_ac) * cn_c
+          - inv_m * (p.a3 * (alpha - z[4]) + p.a4 * (alpha - z[5]))
+          - cn_alpha / 16.0 * z[6]
+          - 7.0 / 12.0 * inv_m * (q - z[7]))
+    cc = cn_alpha * alpha_e * alpha_e
+    return Airloads(cn, cm, cc, cn * sin(alpha) - cc * cos(alpha))
+
+
+def matrices(params, mach):
+    """Linear model at fixed Mach: ``z' = A z + B u``, ``y = C z + D u``.
+
+    States are the lagged angles z (MODEL.md), ``u = [alpha, q]``,
+    ``y = [C_N, C_M]``; for coupling with structural equations.
+
+    Returns
+    -------
+    A : (8, 8) ndarray [1/s], diagonal
+    B : (8, 2) ndarray [1/s]
+    C : (2, 8) ndarray [-]
+    D : (2, 2) ndarray [-]
+    """
+    mach = float(params.check_mach(mach))
+    p = params
+    lam = np.array(decay_rates(p, mach))
+    cna, xac, inv_m = p.lift_slope(mach), p.aerodynamic_centre(mach), 1.0 / mach
+    a = np.diag(lam)
+    b = -lam[:, None] * _INPUT_MAP
+    c = np.array([
+        [cna * p.a1, cna * p.a2, -4.0 * inv_m, -inv_m, 0.0, 0.0, 0.0, 0.0],
+        [(0.25 - xac) * cna * p.a1, (0.25 - xac) * cna * p.a2, 0.0, 0.0,
+         p.a3 * inv_m, p.a4 * inv_m, -cna / 16.0, 7.0 / 12.0 * inv_m]])
+    d = np.array([[4.0 * inv_m, inv_m], [-(p.a3 + p.a4) * inv_m, -7.0 / 12.0 * inv_m]])
+    return a, b, c, d
+
+
+_MOTION_INPUTS = {
+    # motion: u = [alpha, q] per unit amplitude, as a function of k
+    'pitch': lambda k: (np.ones_like(k, dtype=complex), 2j * k),   # about c/4: q = 2 i k alpha
+    'plunge': lambda k: (np.ones_like(k, dtype=complex), 0j * k),  # alpha = effective angle
+    'alpha': lambda k: (np.ones_like(k, dtype=complex), 0j * k),
+    'q': lambda k: (0j * k, np.ones_like(k, dtype=complex)),
+}
+
+
+def frequency_response(params, mach, k, motion='pitch'):
+    """Closed-form harmonic response ``H(i omega) = C (i omega I - A)^-1 B + D``.
+
+    A is diagonal, so each state is one complex division. ``omega = k w``, w = 2V/c.
+
+    Parameters
+    ----------
+    params : AirfoilParams
+    mach : float
+    k : array_like
+        Reduced frequencies ``omega c / (2V)`` [-], >= 0.
+    motion : {'pitch', 'plunge', 'alpha', 'q'}
+        'pitch': about c/4 (q = 2 i k alpha); 'plunge': alpha is the effective
+        angle, q = 0; 'alpha': alpha alone; 'q': q alone (per unit q).
+
+    Returns
+    -------
+    cn, cm : complex ndarrays, per radian of alpha amplitude (per unit q for 'q');
+        phase is the angle of the complex number (negative: lag).
+    """
+    if motion not in _MOTION_INPUTS:
+        raise ModelInputError(
+            f'motion = {motion!r} is not one of {sorted(_MOTION_INPUTS)}')
+    k = _check_finite('k', k)
+    if np.any(k < 0):
+        raise ModelInputError(f'k = {k[k < 0].flat[0]} is negative: expected k >= 0')
+    a, b, c, d = matrices(params, mach)
+    omega = k * 2.0 * float(mach) * params.speed_of_sound / params.chord
+    alpha, q = _MOTION_INPUTS[motion](k)
+    u = np.stack([alpha, q], axis=-1)                      # (..., 2)
+    lam = np.diag(a)
+    x = (u @ b.T) / (1j * omega[..., None] - lam)          # (..., 8), one division a state
+    y = x @ c.T + u @ d.T
+    return y[..., 0], y[..., 1]
+
+
+def indicial_response(params, mach, s, input='alpha'):  # noqa: A002 (the API's name)
+    """Closed-form unit-step response from rest at distances ``s`` [semichords].
+
+    Each lag answers a unit step of its input as ``z_i = v_i (1 - exp(lam_i t))``
+    with ``t = s / w``.
+
+    Parameters
+    ----------
+    input : {'alpha', 'q'}
+        A unit step in alpha [rad] or in q [-].
+
+    Returns
+    -------
+    cn, cm : ndarrays, per unit step
+    """
+    if input not in ('alpha', 'q'):
+        raise ModelInputError(f"input = {input!r} is not 'alpha' or 'q'")
+    s = _check_finite('s', s)
+    if np.any(s < 0):
+        raise ModelInputError(f's = {s[s < 0].flat[0]} is negative: expected s >= 0')
+    mach = float(params.check_mach(mach))
+    t = s / (2.0 * mach * params.speed_of_sound / params.chord)
+    u = np.array([1.0, 0.0] if input == 'alpha' else [0.0, 1.0])
+    v = _INPUT_MAP @ u
+    lam = np.array(decay_rates(params, mach))
+    z = v * -np.expm1(lam * t[..., None])
+    zt = np.moveaxis(z, -1, 0)
+    loads = _loads(params, zt, u[0], u[1], mach, params.lift_slope(mach),
+                   params.aerodynamic_centre(mach), math.sin, math.cos)
+    return loads.cn, loads.cm
+
+
+class ModelState(NamedTuple):
+    """What the stepper carries between steps: the lags and the last inputs."""
+
+    z: Tuple[float, ...]
+    alpha: float
+    q: float
+    mach: float
+
+
+_INITIAL = ('steady', 'rest')
+
+
+def _check_initial(initial):
+    if initial not in _INITIAL:
+        raise ModelInputError(f'initial = {initial!r} is not one of {_INITIAL}')
+
+
+def _initial_lags(initial, alpha, q):
+    if initial == 'rest':
+        return (0.0,) * 8
+    drive = (alpha + 0.5 * q, alpha, q)
+    return tuple(drive[i] for i in _DRIVER)
+
+
+class Model:
+    """Exact fixed-step stepper of the model, for a node's tick loop.
+
+    Parameters
+    ----------
+    params : AirfoilParams
+    dt : float
+        Step [s], > 0.
+    initial : {'steady', 'rest'}
+        On the first ``step``: 'steady' puts the lags in equilibrium with the
+        first inputs; 'rest' starts them at zero, so the first sample acts as a step.
+
+    Notes
+    -----
+    Each ``step`` integrates exactly for inputs varying linearly from the
+    previous call's to this call's (first-order hold). Mach-dependent
+    coefficients are frozen at the step's midpoint Mach and cached while Mach
+    and the step do not change; the outputs use the Mach of the new instant.
+    Pure Python floats: eight states are faster without numpy's call overhead.
+    """
+
+    def __init__(self, params, dt, initial='steady'):
+        if not isinstance(params, AirfoilParams):
+            raise ParameterError(f'params = {params!r}: expected an AirfoilParams')
+        if not (isinstance(dt, (int, float)) and math.isfinite(dt) and dt > 0):
+            raise ModelInputError(f'dt = {dt} must be a finite number > 0 [s]')
+        _check_initial(initial)
+        self.params = params
+        self.dt = float(dt)
+        self.initial = initial
+        self._weights_key = None
+        self._weights = None
+        self._output_key = None
+        self._output_coefficients = None
+        self.reset()
+
+    def reset(self):
+        """Forget the state: the next ``step`` sets it again from ``initial``."""
+        self._state = None
+
+    @property
+    def state(self):
+        """ModelState, or None before the first step; assign one to restore it."""
+        return self._state
+
+    @state.setter
+    def state(self, value):
+        if value is None:
+            self._state = None
+            return
+        value = ModelState(tuple(float(x) for x in value.z), float(value.alpha),
+                           float(value.q), float(value.mach))
+        if len(value.z) != 8:
+            raise ModelInputError(f'state has {len(value.z)} lags: expected 8')
+        _check_finite('state', value.z)
+        self._check_inputs(value.alpha, value.q, value.mach)
+        self._state = value
+
+    def _check_inputs(self, alpha, q, mach):
+        if not (math.isfinite(alpha) and math.isfinite(q)):
+            name, value = ('alpha', alpha) if not math.isfinite(alpha) else ('q', q)
+            raise ModelInputError(f'{name} = {value} is not finite: expected a finite number')
+        low, high = self.params.mach_range
+        if not (0.0 < mach < 1.0 and low <= mach <= high):
+            raise ModelInputError(
+                f'mach = {mach} is outside the valid range [{low}, {high}] '
+                f'(the model needs 0 < M < 1, and the Mach tables and limits)')
+
+    def _step_weights(self, mach_mid, h):
+        key = (mach_mid, h)
+        if key != self._weights_key:
+            rates = decay_rates(self.params, mach_mid)
+            self._weights = [_hold_weights(rate, h) for rate in rates]
+            self._weights_key = key
+        return self._weights
+
+    def _outputs_at(self, mach):
+        if mach != self._output_key:
+            self._output_coefficients = (self.params.lift_slope(mach),
+                                         self.params.aerodynamic_centre(mach))
+            self._output_key = mach
+        return self._output_coefficients
+
+    def step(self, alpha, q, mach, periods=1):
+        """Advance ``periods * dt`` to inputs (alpha, q, mach); return the new loads.
+
+        Parameters
+        ----------
+        alpha : float
+            Angle of attack [rad] at the new instant.
+        q : float
+            Nondimensional pitch rate alpha_dot c / V [-] at the new instant.
+        mach : float
+            Mach number [-] at the new instant.
+        periods : int
+            Steps of ``dt`` to advance in one exact step (a node catching up
+            missed ticks); inputs vary linearly across the whole interval.
+
+        Returns
+        -------
+        Airloads at the new instant. The first call only sets the state.
+
+        Raises
+        ------
+        ModelInputError
+            Non-finite input or Mach out of range; the state is unchanged.
+        """
+        alpha, q, mach = float(alpha), float(q), float(mach)
+        self._check_inputs(alpha, q, mach)
+        state = self._state
+        if state is None:
+            z = _initial_lags(self.initial, alpha, q)
+        else:
+            if not (isinstance(periods, int) and periods >= 1):
+                raise ModelInputError(f'periods = {periods!r} must be an integer >= 1')
+            weights = self._step_weights(0.5 * (state.mach + mach), self.dt * periods)
+            drive0 = (state.alpha + 0.5 * state.q, state.alpha, state.q)
+            drive1 = (alpha + 0.5 * q, alpha, q)
+            z = tuple(e * x + p * drive0[i] + w * drive1[i]
+                      for (e, p, w), x, i in zip(weights, state.z, _DRIVER))
+        self._state = ModelState(z, alpha, q, mach)
+        cn_alpha, x_ac = self._outputs_at(mach)
+        return _loads(self.params, z, alpha, q, mach, cn_alpha, x_ac, math.sin, math.cos)
+
+
+def _check_samples(params, t, alpha, q, mach):
+    t = _check_finite('t', t)
+    alpha = _check_finite('alpha', alpha)
+    q = _check_finite('q', q)
+    if t.ndim != 1 or t.size < 1:
+        raise ModelInputError(f't has shape {t.shape}: expected a 1-D array of samples')
+    mach = params.check_mach(mach)
+    for name, array in (('alpha', alpha), ('q', q), ('mach', mach)):
+        if array.ndim != 0 and array.shape != t.shape:
+            raise ModelInputError(
+                f'{name} has {array.size} samples but t has {t.size}: lengths must match')
+    steps = np.diff(t)
+    if np.any(steps <= 0):
+        i = int(np.argmax(steps <= 0))
+        raise ModelInputError(
+            f't is not strictly increasing: t[{i + 1}] = {t[i + 1]} <= t[{i}] = {t[i]}')
+    return t, np.broadcast_to(alpha, t.shape), np.broadcast_to(q, t.shape), mach
+
+
+def _lfilter_lags(weights, drive, z0):
+    # Constant coefficients: z[n] = E z[n-1] + P v[n-1] + Q v[n] is the IIR filter
+    # b = [Q, P], a = [1, -E] on v[1:], with initial condition P v[0] + E z[0].
+    decay, hold, ramp = weights
+    zi = np.array([hold * drive[0] + decay * z0])
+    out, _ = lfilter([ramp, hold], [1.0, -decay], drive[1:], zi=zi)
+    return out
+
+
+def _linear_recurrence(a, b, z0, block=256):
+    """Solve ``z[n+1] = a[n] z[n] + b[n]`` for n = 0..N-1 along axis 0; return z[1:].
+
+    Two levels: within blocks of ``block`` samples, a sequential sweep run for all
+    blocks at once gives the response from zero state s and the running product
+    of a; then one short sweep carries each block's final state into the next,
+    and ``z = s + prod(a) z_block_start``. Same values as the plain loop up to
+    rounding (every operation is a product of decays in (0, 1] or a sum).
+    """
+    n = a.shape[0]
+    nb = -(-n // block)
+    pad = nb * block - n
+    if pad:
+        a = np.concatenate([a, np.ones((pad,) + a.shape[1:])])
+        b = np.concatenate([b, np.zeros((pad,) + b.shape[1:])])
+    a = a.reshape((nb, block) + a.shape[1:])
+    b = b.reshape((nb, block) + b.shape[1:])
+    s = np.empty_like(b)
+    prod = np.empty_like(a)
+    s[:, 0] = b[:, 0]
+    prod[:, 0] = a[:, 0]
+    for j in range(1, block):
+        np.multiply(a[:, j], s[:, j - 1], out=s[:, j])
+        s[:, j] += b[:, j]
+        np.multiply(a[:, j], prod[:, j - 1], out=prod[:, j])
+    start = np.empty((nb,) + a.shape[2:])
+    carry = np.asarray(z0, dtype=float)
+    for i in range(nb):
+        start[i] = carry
+        carry = prod[i, -1] * carry + s[i, -1]
+    z = s + prod * start[:, None]
+    return z.reshape((nb * block,) + z.shape[2:])[:n]
+
+
+def simulate(params, t, alpha, q, mach, initial='steady'):
+    """Solve the model over sample arrays, vectorized, as the stepper would.
+
+    Equal to a loop of ``Model.step`` over the same samples (to rounding): exact
+    first-order-hold integration between samples, Mach coefficients frozen at
+    each interval's midpoint. Works in chunks of ``_CHUNK`` samples, so memory
+    beyond the inputs and the (4, N) result stays a few tens of megabytes.
+
+    Parameters
+    ----------
+    params : AirfoilParams
+    t : (N,) array_like
+        Sample times [s], strictly increasing (need not be uniform).
+    alpha : (N,) array_like or float
+        Angle of attack [rad].
+    q : (N,) array_like or float
+        Nondimensional pitch rate [-].
+    mach : (N,) array_like or float
+        Mach number [-].
+    initial : {'steady', 'rest'}
+
+    Returns
+    -------
+    Airloads of (N,) arrays.
+    """
+    _check_initial(initial)
+    t, alpha, q, mach = _check_samples(params, t, alpha, q, mach)
+    n = t.size
+    steps = np.diff(t)
+    constant = mach.ndim == 0 and (n < 2 or np.ptp(steps) <= 1e-9 * steps.mean())
+    if constant and n > 1:
+        h = (t[-1] - t[0]) / (n - 1)
+        weights = [_hold_weights(rate, h) for rate in decay_rates(params, float(mach))]
+    mach_samples = np.broadcast_to(mach, t.shape)
+    out = np.empty((4, n))
+    z_last = np.array(_initial_lags(initial, float(alpha[0]), float(q[0])))
+
+    def write_loads(samples, z):
+        m = float(mach) if mach.ndim == 0 else mach[samples]
+        loads = _loads(params, z, alpha[samples], q[samples], m, params.lift_slope(m),
+                       params.aerodynamic_centre(m), np.sin, np.cos)
+        for row, value in zip(out[:, samples], loads):
+            row[...] = value
+
+    write_loads(slice(0, 1), z_last[:, None])
+    for start in range(0, n - 1, _CHUNK):
+        # Intervals start .. stop-1 produce samples start+1 .. stop.
+        stop = min(start + _CHUNK, n - 1)
+        span = slice(start, stop + 1)
+        drive = (alpha[span] + 0.5 * q[span], alpha[span], q[span])
+        if constant:
+            z = np.stack([_lfilter_lags(weights[i], drive[d], z_last[i])
+                          for i, d in enumerate(_DRIVER)])
+        else:
+            mid = 0.5 * (mach_samples[start:stop] + mach_samples[start + 1:stop + 1])
+            rates = np.stack(decay_rates(params, mid), axis=-1)
+            decay, hold, ramp = _hold_weights_array(rates, steps[start:stop, None])
+            v = np.stack([drive[d] for d in _DRIVER], axis=-1)
+            z = _linear_recurrence(decay, hold * v[:-1] + ramp * v[1:], z_last).T
+        z_last = z[:, -1]
+        write_loads(slice(start + 1, stop + 1), z)
+    return Airloads(*out)

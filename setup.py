@@ -1,0 +1,30 @@
+from glob import glob
+import os
+
+from setuptools import find_packages, setup
+
+package_name = 'airfoil_ros'
+
+setup(
+    name=package_name,
+    version='0.1.0',
+    packages=find_packages(exclude=['test']),
+    data_files=[
+        ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
+        ('share/' + package_name, ['package.xml']),
+        (os.path.join('share', package_name, 'config'), glob('config/*.yaml')),
+        (os.path.join('share', package_name, 'bags'), glob('bags/*.mcap')),
+    ],
+    install_requires=['setuptools', 'numpy', 'scipy', 'mcap'],
+    zip_safe=True,
+    maintainer='airfoil_ros developers',
+    maintainer_email='dev@airfoil-ros.invalid',
+    description='Real-time unsteady airloads of a 2-D airfoil (Leishman-Nguyen) for ROS 2',
+    license='Apache-2.0',
+    tests_require=['pytest'],
+    entry_points={
+        'console_scripts': [
+            'airfoil-ros = airfoil_ros.cli:main',
+        ],
+    },
+)
