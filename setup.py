@@ -25,6 +25,8 @@ setup(
     entry_points={
         'console_scripts': [
             'airfoil-ros = airfoil_ros.cli:main',
+            'airloads_node = airfoil_ros.airloads_node:main',
+            'motion_node = airfoil_ros.motion_node:main',
         ],
     },
 )

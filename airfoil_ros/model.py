@@ -27,7 +27,7 @@ from scipy.signal import lfilter
 __all__ = [
     'AirfoilParams', 'Airloads', 'MachTable', 'Model', 'ModelInputError', 'ModelState',
     'ParameterError', 'frequency_response', 'indicial_response', 'jones_indicial',
-    'jones_matrices', 'matrices', 'simulate', 'theodorsen',
+    'jones_matrices', 'matrices', 'nondimensional_pitch_rate', 'simulate', 'theodorsen',
 ]
 
 STATE_NAMES = ('circ_1', 'circ_2', 'nc_alpha', 'nc_q', 'nc_m_alpha_1', 'nc_m_alpha_2',
@@ -327,6 +327,11 @@ def _loads(params, z, alpha, q, mach, cn_alpha, x_ac, sin, cos):
           - 7.0 / 12.0 * inv_m * (q - z[7]))
     cc = cn_alpha * alpha_e * alpha_e
     return Airloads(cn, cm, cc, cn * sin(alpha) - cc * cos(alpha))
+
+
+def nondimensional_pitch_rate(params, alpha_dot, mach):
+    """Return ``q = alpha_dot c / V`` [-] with ``V = M a`` (alpha_dot in rad/s)."""
+    return alpha_dot * params.chord / (mach * params.speed_of_sound)
 
 
 def matrices(params, mach):

@@ -1,0 +1,437 @@
+# Copyright 2026 airfoil_ros developers
+# SPDX-License-Identifier: Apache-2.0
+"""ROS 2 node streaming the unsteady airloads of a 2-D airfoil at a fixed rate.
+
+Thin glue around ``airfoil_ros.model.Model``: each tick reads the latest valid
+inputs, advances the model by exactly the elapsed periods, publishes, and hands
+the tick to the MCAP logger. Topics (``std_msgs/Float64``, SI units): in
+``alpha`` [rad], ``q`` [-], ``mach`` [-]; out ``cn``, ``cm``, ``cc``, ``cd`` and the
+combined ``airloads`` (``sensor_msgs/JointState``, see ``AIRLOADS_FIELDS``).
+"""
+
+import math
+import sys
+import threading
+import time
+
+from airfoil_ros.model import Model, ModelInputError, nondimensional_pitch_rate
+from airfoil_ros.parameters import node_config, PARAMETERS, ParameterError, SPECS
+from airfoil_ros.timing import (
+    Histogram, set_fifo_priority, set_timer_slack, TickSchedule,
+)
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rcl_interfaces.msg import (
+    FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult,
+)
+import rclpy
+from rclpy._rclpy_pybind11 import RCLError
+from rclpy.exceptions import InvalidParameterValueException
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.qos import qos_profile_sensor_data, QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64
+from std_srvs.srv import Trigger
+
+# The combined message: JointState.name holds these labels, JointState.position
+# the values (SI units), header.stamp the tick time, header.frame_id 'airfoil'.
+AIRLOADS_FIELDS = ('alpha', 'q', 'mach', 'cn', 'cm', 'cc', 'cd')
+INPUTS = ('alpha', 'q', 'mach')
+LOADS = ('cn', 'cm', 'cc', 'cd')
+
+
+def _descriptor(spec):
+    descriptor = ParameterDescriptor(description=spec.description, read_only=spec.read_only)
+    if spec.table:
+        descriptor.dynamic_typing = True
+    elif spec.low is not None and isinstance(spec.default, int):
+        descriptor.integer_range = [IntegerRange(from_value=int(spec.low),
+                                                 to_value=int(spec.high), step=1)]
+    elif spec.low is not None:
+        descriptor.floating_point_range = [FloatingPointRange(from_value=float(spec.low),
+                                                              to_value=float(spec.high))]
+    if spec.choices:
+        descriptor.additional_constraints = 'one of: ' + ', '.join(spec.choices)
+    return descriptor
+
+
+class _Latch:
+    """The last valid value of one input and its monotonic receive time [ns]."""
+
+    __slots__ = ('value', 'receive_ns', 'received', 'rejected')
+
+    def __init__(self):
+        self.value = None
+        self.receive_ns = 0
+        self.received = 0
+        self.rejected = 0
+
+
+class AirloadsNode(Node):
+    """Fixed-rate Leishman-Nguyen airloads from alpha, q and Mach topics."""
+
+    def __init__(self, **kwargs):
+        super().__init__('airloads_node', **kwargs)
+        for spec in PARAMETERS:
+            self.declare_parameter(spec.name, spec.default, _descriptor(spec))
+        self.config = node_config(self._parameter_values())
+        self.add_on_set_parameters_callback(self._validate_parameters)
+        self.add_post_set_parameters_callback(self._apply_parameters)
+        self._latches = {name: _Latch() for name in INPUTS}
+        self._model = Model(self.config.airfoil, 1.0 / self.config.rate_hz,
+                            self.config.initial)
+        self._pending_config = None
+        self._reset_requested = False
+        self._alpha_previous = None
+        self._waiting_logged = False
+        self._stale = set()
+        self._counts = {'ticks': 0, 'missed': 0, 'published': 0, 'alpha_beyond_attached': 0,
+                        'step_errors': 0}
+        self._lateness_total = Histogram()
+        self._lateness_window, self._lateness_spare = Histogram(), Histogram()
+        self._latency_total = Histogram()
+        self._window_start = (time.monotonic_ns(), 0)
+        self._last_tick_ns = 0
+        self._stop = threading.Event()
+        self._thread = None
+        self._timer = None
+        self._logger_sink = None
+        self._realtime_notes = []
+
+    # --- set-up -----------------------------------------------------------------------
+
+    def _parameter_values(self, overrides=()):
+        values = {spec.name: self.get_parameter(spec.name).value for spec in PARAMETERS}
+        values.update({p.name: p.value for p in overrides})
+        return values
+
+    def start(self, qos, logger_sink=None):
+        """Create topics, services and the tick source with ``qos``; start ticking."""
+        self._logger_sink = logger_sink
+        self._subscriptions_by_input = {
+            name: self.create_subscription(Float64, name, self._input_callback(name), qos)
+            for name in INPUTS}
+        self._airloads_pub = self.create_publisher(JointState, 'airloads', qos)
+        self._load_pubs = [self.create_publisher(Float64, name, qos) for name in LOADS]
+        self._diagnostics_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        self.create_service(Trigger, '~/reset', self._on_reset)
+        self.create_timer(self.get_parameter('diagnostics_period').value,
+                          self._publish_diagnostics)
+        self._message = JointState(name=list(AIRLOADS_FIELDS))
+        self._message.header.frame_id = 'airfoil'
+        self._scalar = Float64()
+        sim_time = self.get_parameter('use_sim_time').value
+        if self.get_parameter('tick_source').value == 'thread' and not sim_time:
+            self._thread = threading.Thread(target=self._run_tick_thread, daemon=True,
+                                            name='airloads_ticks')
+            self._thread.start()
+        else:
+            self._start_timer()
+        self.get_logger().info(
+            f'stepping at {self.config.rate_hz:g} Hz '
+            f"({'ROS timer' if self._thread is None else 'tick thread'}"
+            f"{', sim time' if sim_time else ''}); waiting for inputs")
+
+    def _input_callback(self, name):
+        latch = self._latches[name]
+
+        def accept(msg):
+            value = msg.data
+            error = self._input_error(name, value)
+            if error:
+                latch.rejected += 1
+                self.get_logger().warn(f'rejected {error}; holding the last valid {name}',
+                                       throttle_duration_sec=1.0)
+                return
+            latch.value = value
+            latch.receive_ns = time.monotonic_ns()
+            latch.received += 1
+        return accept
+
+    def _input_error(self, name, value):
+        if not math.isfinite(value):
+            return f'{name} = {value}: not finite'
+        if name == 'mach':
+            low, high = self.config.airfoil.mach_range
+            if not (0.0 < value < 1.0 and low <= value <= high):
+                return f'mach = {value}: outside the valid range [{low}, {high}]'
+        return None
+
+    # --- parameters -------------------------------------------------------------------
+
+    def _validate_parameters(self, parameters):
+        try:
+            node_config(self._parameter_values(parameters))
+        except (ParameterError, TypeError) as error:
+            return SetParametersResult(successful=False, reason=str(error))
+        return SetParametersResult(successful=True)
+
+    def _apply_parameters(self, parameters):
+        # Runs in the executor; the tick source picks the new configuration up at
+        # its next tick.
+        self._pending_config = node_config(self._parameter_values())
+
+    def _on_reset(self, request, response):
+        self._reset_requested = True
+        response.success = True
+        response.message = f'model returns to its {self.config.initial} initial condition'
+        return response
+
+    def _take_pending(self):
+        config, self._pending_config = self._pending_config, None
+        if config is None:
+            return
+        changed_rate = config.rate_hz != self.config.rate_hz
+        if changed_rate or config.airfoil != self.config.airfoil or (
+                config.initial != self.config.initial):
+            state = self._model.state
+            self._model = Model(config.airfoil, 1.0 / config.rate_hz, config.initial)
+            try:
+                self._model.state = state
+            except ModelInputError:      # last Mach outside the new range: start over
+                self._model.reset()
+        self.config = config
+        if changed_rate:
+            return config.period_ns
+        return None
+
+    # --- ticking ----------------------------------------------------------------------
+
+    def _run_tick_thread(self):
+        notes = self._realtime_notes
+        error = set_timer_slack(1)
+        notes.append('timer slack 1 ns' if error is None else f'timer slack not set: {error}')
+        priority = self.get_parameter('realtime_priority').value
+        if priority:
+            error = set_fifo_priority(priority)
+            notes.append(f'SCHED_FIFO {priority}' if error is None
+                         else f'SCHED_FIFO {priority} refused ({error}): normal scheduling')
+        for note in notes:
+            self.get_logger().info(f'tick thread: {note}')
+        # A thread woken from sleep must get the GIL back quickly.
+        sys.setswitchinterval(1e-4)
+        ros_start = self.get_clock().now().nanoseconds
+        schedule = TickSchedule(self.config.period_ns, time.monotonic_ns())
+        mono_start = schedule.start_ns
+        while not self._stop.is_set():
+            schedule.wait(self.config.wake_early_us * 1000)
+            periods, lateness = schedule.advance(time.monotonic_ns())
+            tick_mono = schedule.start_ns + schedule.index * schedule.period_ns
+            try:
+                new_period = self._tick(periods, lateness, ros_start + tick_mono - mono_start)
+            except RCLError:
+                if self.context.ok():
+                    raise
+                return                 # shutdown (SIGINT/SIGTERM) invalidated the publishers
+            if new_period:
+                schedule.retime(new_period, time.monotonic_ns())
+
+    def _start_timer(self):
+        if self._timer is not None:
+            self.destroy_timer(self._timer)
+        self._timer_origin = None
+        self._timer = self.create_timer(1.0 / self.config.rate_hz, self._on_timer)
+
+    def _on_timer(self):
+        # Ticks on the node's clock (sim time follows /clock): the tick index comes
+        # from the clock, so a clock jump of several periods is one multi-period step.
+        now = self.get_clock().now().nanoseconds
+        period = self.config.period_ns
+        if self._timer_origin is None:
+            self._timer_origin, self._timer_index = now - period, 0
+        due = (now - self._timer_origin) // period
+        if due <= self._timer_index:
+            return
+        periods, self._timer_index = due - self._timer_index, due
+        tick_ns = self._timer_origin + due * period
+        if self._tick(periods, now - tick_ns, tick_ns):
+            self._start_timer()
+
+    def _tick(self, periods, lateness_ns, tick_ns):
+        """Advance the model ``periods`` periods and publish; return a new period or None."""
+        new_period = self._take_pending() if self._pending_config is not None else None
+        counts = self._counts
+        counts['ticks'] += 1
+        counts['missed'] += periods - 1
+        self._lateness_total.add(lateness_ns)
+        self._lateness_window.add(lateness_ns)
+        if self._reset_requested:
+            self._reset_requested = False
+            self._model.reset()
+            self._alpha_previous = None
+        inputs = self._latest_inputs(periods)
+        if inputs is None:
+            return new_period
+        alpha, q, mach = inputs
+        try:
+            cn, cm, cc, cd = self._model.step(alpha, q, mach, periods)
+        except ModelInputError as error:    # held inputs left a changed valid range
+            counts['step_errors'] += 1
+            self.get_logger().error(f'step rejected: {error}', throttle_duration_sec=1.0)
+            return new_period
+        if abs(alpha) > self.config.alpha_attached_max:
+            counts['alpha_beyond_attached'] += 1
+            self.get_logger().warn(
+                f'|alpha| = {abs(alpha):.4f} rad exceeds alpha_attached_max = '
+                f'{self.config.alpha_attached_max:.4f} rad: attached-flow model, no stall',
+                throttle_duration_sec=5.0)
+        if self._stale and self.config.stale_policy == 'stop':
+            return new_period
+        message = self._message
+        message.header.stamp.sec, message.header.stamp.nanosec = divmod(tick_ns, 1_000_000_000)
+        message.position = [alpha, q, mach, cn, cm, cc, cd]
+        self._airloads_pub.publish(message)
+        if self.config.publish_separate:
+            scalar = self._scalar
+            for publisher, value in zip(self._load_pubs, (cn, cm, cc, cd)):
+                scalar.data = value
+                publisher.publish(scalar)
+        counts['published'] += 1
+        if self._logger_sink is not None:
+            self._logger_sink.tick(tick_ns, message)
+        done = time.monotonic_ns()
+        alpha_receive = self._latches['alpha'].receive_ns
+        if alpha_receive > self._last_tick_ns:
+            self._latency_total.add(done - alpha_receive)
+        self._last_tick_ns = done
+        return new_period
+
+    def _latest_inputs(self, periods):
+        latches = self._latches
+        needed = INPUTS if self.config.q_source == 'topic' else ('alpha', 'mach')
+        missing = [name for name in needed if latches[name].value is None]
+        if missing:
+            if not self._waiting_logged:
+                self._waiting_logged = True
+                self.get_logger().info(f"waiting for {', '.join(missing)}: nothing is "
+                                       'published until every input has arrived')
+            return None
+        now = time.monotonic_ns()
+        timeout_ns = self.config.input_timeout * 1e9
+        self._stale = {name for name in needed if now - latches[name].receive_ns > timeout_ns}
+        alpha, mach = latches['alpha'].value, latches['mach'].value
+        if self.config.q_source == 'topic':
+            q = latches['q'].value
+        else:
+            previous = self._alpha_previous if self._alpha_previous is not None else alpha
+            q = nondimensional_pitch_rate(self.config.airfoil, (alpha - previous) * (
+                self.config.rate_hz / periods), mach)
+            self._alpha_previous = alpha
+        return alpha, q, mach
+
+    # --- diagnostics and shutdown -----------------------------------------------------
+
+    def timing_summary(self):
+        """Whole-run figures: ticks, missed, lateness and input-to-output latency [us]."""
+        total, latency = self._lateness_total, self._latency_total
+        return {
+            'ticks': self._counts['ticks'], 'missed_ticks': self._counts['missed'],
+            'published': self._counts['published'],
+            'lateness_p50_us': total.percentile_us(50), 'lateness_p99_us': total.percentile_us(99),
+            'lateness_max_us': total.max_ns / 1000,
+            'latency_p50_us': latency.percentile_us(50), 'latency_p99_us': latency.percentile_us(99),
+        }
+
+    def _publish_diagnostics(self):
+        window, self._lateness_window = self._lateness_window, self._lateness_spare
+        now = time.monotonic_ns()
+        start_ns, start_ticks = self._window_start
+        ticks = self._counts['ticks']
+        self._window_start = (now, ticks)
+        achieved = (ticks - start_ticks) / max(now - start_ns, 1) * 1e9
+        status = DiagnosticStatus(name='airloads_node: stepping', hardware_id='airfoil_ros')
+        values = {
+            'rate_hz_target': self.config.rate_hz, 'rate_hz_achieved': round(achieved, 2),
+            'tick_lateness_p50_us': window.percentile_us(50),
+            'tick_lateness_p99_us': window.percentile_us(99),
+            'tick_lateness_max_us': window.max_ns / 1000,
+            'tick_source': 'thread' if self._thread is not None else 'timer',
+            'realtime': '; '.join(self._realtime_notes) or 'n/a',
+            'mach_range': '{:g} .. {:g}'.format(*self.config.airfoil.mach_range),
+            'alpha_beyond_attached_ticks': self._counts['alpha_beyond_attached'],
+            'step_errors': self._counts['step_errors'],
+            'logger': self._logger_sink.status() if self._logger_sink else 'off',
+        }
+        values.update({f'{key}_total': value for key, value in self.timing_summary().items()})
+        level, problems = DiagnosticStatus.OK, []
+        for name, latch in self._latches.items():
+            values[f'{name}_received'] = latch.received
+            values[f'{name}_rejected'] = latch.rejected
+            values[f'{name}_age_s'] = (round((now - latch.receive_ns) * 1e-9, 4)
+                                       if latch.value is not None else 'never')
+            if latch.rejected:
+                problems.append(f'{latch.rejected} {name} rejected')
+        if any(latch.value is None for name, latch in self._latches.items()
+               if name != 'q' or self.config.q_source == 'topic'):
+            level = DiagnosticStatus.WARN
+            problems.append('waiting for inputs')
+        if self._stale:
+            level = DiagnosticStatus.WARN
+            problems.append(f"stale: {', '.join(sorted(self._stale))} "
+                            f'({self.config.stale_policy})')
+        if self._logger_sink is not None and self._logger_sink.failed():
+            level = DiagnosticStatus.ERROR
+            problems.append(f'logging failed: {self._logger_sink.status()}')
+        status.level = level
+        status.message = '; '.join(problems) if problems else 'ok'
+        status.values = [KeyValue(key=key, value=str(value)) for key, value in values.items()]
+        array = DiagnosticArray(status=[status])
+        array.header.stamp = self.get_clock().now().to_msg()
+        self._diagnostics_pub.publish(array)
+        window.clear()
+        self._lateness_spare = window
+
+    def destroy_node(self):
+        """Stop ticking, report the whole-run timing, then destroy the node."""
+        self._stop.set()
+        if self._thread is not None:
+            self._thread.join(timeout=2.0)
+        summary = self.timing_summary()
+        self.get_logger().info('run summary: ' + ', '.join(
+            f'{key} {value:.0f}' if isinstance(value, float) else f'{key} {value}'
+            for key, value in summary.items()))
+        return super().destroy_node()
+
+
+def build_qos(kind, depth):
+    """QoS of the node's topics: reliable with ``depth``, or sensor_data."""
+    if kind == 'sensor_data':
+        return qos_profile_sensor_data
+    return QoSProfile(depth=depth, reliability=ReliabilityPolicy.RELIABLE)
+
+
+def build_executor(kind):
+    """The executor named by the ``executor`` parameter."""
+    if kind == 'events':
+        from rclpy.experimental import EventsExecutor
+        return EventsExecutor()
+    return SingleThreadedExecutor()
+
+
+def main(args=None):
+    """Entry point of ``airloads_node``."""
+    rclpy.init(args=args)
+    node = None
+    try:
+        node = AirloadsNode()
+        qos = build_qos(node.get_parameter('qos').value, node.get_parameter('qos_depth').value)
+        executor = build_executor(node.get_parameter('executor').value)
+        node.start(qos)
+        executor.add_node(node)
+        # EventsExecutor.spin() here never sees SIGINT/SIGTERM; spin_once does.
+        while rclpy.ok():
+            executor.spin_once(timeout_sec=0.1)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except (ParameterError, InvalidParameterValueException) as error:
+        print(f'airloads_node: {error}', file=sys.stderr)
+        return 2
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

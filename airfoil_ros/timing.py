@@ -1,0 +1,143 @@
+# Copyright 2026 airfoil_ros developers
+# SPDX-License-Identifier: Apache-2.0
+"""Fixed-rate tick scheduling and timing statistics (no ROS).
+
+A tick loop runs on an absolute schedule ``t_k = t_0 + k T``: it sleeps to a
+little before each deadline, spins to it, and when it wakes more than a period
+late it skips to the newest due tick and reports how many it missed, so that a
+model advanced by the skipped periods stays on the clock.
+"""
+
+import ctypes
+import ctypes.util
+import os
+import time
+
+import numpy as np
+
+_PR_SET_TIMERSLACK = 29
+
+
+class Histogram:
+    """Counts of durations in 1 us bins up to ``limit_us`` (fixed memory).
+
+    Percentiles are exact to the bin width; the maximum is exact.
+    """
+
+    def __init__(self, limit_us=50_000):
+        self._bins = np.zeros(limit_us + 1, dtype=np.int64)
+        self._limit = limit_us
+        self.count = 0
+        self.max_ns = 0
+
+    def add(self, duration_ns):
+        """Count one duration [ns] (negative values count as zero)."""
+        self._bins[min(max(duration_ns, 0) // 1000, self._limit)] += 1
+        self.count += 1
+        if duration_ns > self.max_ns:
+            self.max_ns = duration_ns
+
+    def percentile_us(self, percent):
+        """The ``percent`` percentile [us], or NaN when empty."""
+        if self.count == 0:
+            return float('nan')
+        rank = int(np.ceil(percent / 100.0 * self.count))
+        return float(np.searchsorted(np.cumsum(self._bins), max(rank, 1)))
+
+    def clear(self):
+        """Forget every count."""
+        self._bins[:] = 0
+        self.count = 0
+        self.max_ns = 0
+
+
+class TickSchedule:
+    """The absolute schedule of a fixed-rate loop on ``time.monotonic_ns``.
+
+    Parameters
+    ----------
+    period_ns : int
+        Tick period [ns], > 0.
+    start_ns : int
+        Monotonic time of tick 0 [ns].
+    """
+
+    def __init__(self, period_ns, start_ns):
+        if period_ns <= 0:
+            raise ValueError(f'period_ns = {period_ns} must be > 0')
+        self.period_ns = int(period_ns)
+        self.start_ns = int(start_ns)
+        self.index = 0
+
+    @property
+    def deadline_ns(self):
+        """Monotonic time of the next tick [ns]."""
+        return self.start_ns + (self.index + 1) * self.period_ns
+
+    def wait(self, wake_early_ns):
+        """Sleep to ``wake_early_ns`` before the next deadline, then spin to it."""
+        deadline = self.deadline_ns
+        remaining = deadline - time.monotonic_ns() - wake_early_ns
+        if remaining > 0:
+            time.sleep(remaining * 1e-9)
+        while time.monotonic_ns() < deadline:
+            pass
+
+    def advance(self, now_ns):
+        """Move to the newest tick due at ``now_ns``.
+
+        Returns
+        -------
+        periods : int
+            Periods since the previous tick (1 on time; 1 + missed when late).
+        lateness_ns : int
+            ``now_ns`` minus the scheduled time of the tick moved to.
+        """
+        due = (now_ns - self.start_ns) // self.period_ns
+        periods = max(due - self.index, 1)
+        self.index += periods
+        return periods, now_ns - (self.start_ns + self.index * self.period_ns)
+
+    def retime(self, period_ns, now_ns):
+        """Change the period: the next tick is one new period after the current one."""
+        current = self.start_ns + self.index * self.period_ns
+        self.period_ns = int(period_ns)
+        self.start_ns = current - self.index * self.period_ns
+        if self.deadline_ns < now_ns:
+            self.start_ns = now_ns - (self.index + 1) * self.period_ns
+
+
+def set_timer_slack(slack_ns=1):
+    """Set this thread's timer slack (Linux prctl); return an error text or None."""
+    libc_name = ctypes.util.find_library('c')
+    if libc_name is None:
+        return 'no C library found'
+    libc = ctypes.CDLL(libc_name, use_errno=True)
+    if libc.prctl(_PR_SET_TIMERSLACK, ctypes.c_ulong(slack_ns), 0, 0, 0) != 0:
+        return os.strerror(ctypes.get_errno())
+    return None
+
+
+def set_fifo_priority(priority):
+    """Put this thread under SCHED_FIFO at ``priority``; return an error text or None."""
+    try:
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
+    except (AttributeError, OSError) as error:
+        return str(error)
+    return None
+
+
+def process_cpu_seconds(pid):
+    """User plus system CPU time of process ``pid`` [s], from /proc."""
+    with open(f'/proc/{pid}/stat') as stream:
+        fields = stream.read().rsplit(')', 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
+
+
+def process_rss_bytes(pid):
+    """Resident set size of process ``pid`` [bytes], from /proc."""
+    with open(f'/proc/{pid}/status') as stream:
+        for line in stream:
+            if line.startswith('VmRSS:'):
+                return int(line.split()[1]) * 1024
+    raise ValueError(f'no VmRSS for pid {pid}')
