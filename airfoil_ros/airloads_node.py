@@ -15,7 +15,7 @@ import threading
 import time
 
 from airfoil_ros.model import Model, ModelInputError, nondimensional_pitch_rate
-from airfoil_ros.parameters import node_config, PARAMETERS, ParameterError, SPECS
+from airfoil_ros.parameters import node_config, ParameterError, PARAMETERS
 from airfoil_ros.timing import (
     Histogram, set_fifo_priority, set_timer_slack, TickSchedule,
 )
@@ -85,8 +85,8 @@ class AirloadsNode(Node):
         self._alpha_previous = None
         self._waiting_logged = False
         self._stale = set()
-        self._counts = {'ticks': 0, 'missed': 0, 'published': 0, 'alpha_beyond_attached': 0,
-                        'step_errors': 0}
+        self._counts = {'ticks': 0, 'missed': 0, 'late_events': 0, 'published': 0,
+                        'alpha_beyond_attached': 0, 'step_errors': 0}
         self._lateness_total = Histogram()
         self._lateness_window, self._lateness_spare = Histogram(), Histogram()
         self._latency_total = Histogram()
@@ -226,6 +226,21 @@ class AirloadsNode(Node):
             if new_period:
                 schedule.retime(new_period, time.monotonic_ns())
 
+    def prioritize_executor_thread(self):
+        """With ``realtime_priority`` P, run the calling (executor) thread at FIFO P - 1.
+
+        The tick thread needs the GIL after every sleep; an executor thread that
+        holds it must not be preempted by ordinary processes meanwhile (priority
+        inversion through the GIL).
+        """
+        priority = self.get_parameter('realtime_priority').value
+        if priority > 1:
+            error = set_fifo_priority(priority - 1)
+            note = (f'executor thread SCHED_FIFO {priority - 1}' if error is None
+                    else f'executor thread SCHED_FIFO refused ({error})')
+            self._realtime_notes.append(note)
+            self.get_logger().info(note)
+
     def _start_timer(self):
         if self._timer is not None:
             self.destroy_timer(self._timer)
@@ -252,7 +267,9 @@ class AirloadsNode(Node):
         new_period = self._take_pending() if self._pending_config is not None else None
         counts = self._counts
         counts['ticks'] += 1
-        counts['missed'] += periods - 1
+        if periods > 1:
+            counts['missed'] += periods - 1
+            counts['late_events'] += 1
         self._lateness_total.add(lateness_ns)
         self._lateness_window.add(lateness_ns)
         if self._reset_requested:
@@ -326,10 +343,13 @@ class AirloadsNode(Node):
         total, latency = self._lateness_total, self._latency_total
         return {
             'ticks': self._counts['ticks'], 'missed_ticks': self._counts['missed'],
+            'miss_events': self._counts['late_events'],
             'published': self._counts['published'],
-            'lateness_p50_us': total.percentile_us(50), 'lateness_p99_us': total.percentile_us(99),
+            'lateness_p50_us': total.percentile_us(50),
+            'lateness_p99_us': total.percentile_us(99),
             'lateness_max_us': total.max_ns / 1000,
-            'latency_p50_us': latency.percentile_us(50), 'latency_p99_us': latency.percentile_us(99),
+            'latency_p50_us': latency.percentile_us(50),
+            'latency_p99_us': latency.percentile_us(99),
         }
 
     def _publish_diagnostics(self):
@@ -386,22 +406,25 @@ class AirloadsNode(Node):
         self._stop.set()
         if self._thread is not None:
             self._thread.join(timeout=2.0)
-        summary = self.timing_summary()
-        self.get_logger().info('run summary: ' + ', '.join(
+        text = 'run summary: ' + ', '.join(
             f'{key} {value:.0f}' if isinstance(value, float) else f'{key} {value}'
-            for key, value in summary.items()))
+            for key, value in self.timing_summary().items())
+        if self.context.ok():
+            self.get_logger().info(text)
+        else:                              # after SIGINT/SIGTERM /rosout is gone
+            print(f'[INFO] [{self.get_name()}]: {text}', file=sys.stderr)
         return super().destroy_node()
 
 
-def build_qos(kind, depth):
-    """QoS of the node's topics: reliable with ``depth``, or sensor_data."""
+def build_qos(kind, depth=10):
+    """Build the topics' QoS: reliable with ``depth``, or sensor_data."""
     if kind == 'sensor_data':
         return qos_profile_sensor_data
     return QoSProfile(depth=depth, reliability=ReliabilityPolicy.RELIABLE)
 
 
 def build_executor(kind):
-    """The executor named by the ``executor`` parameter."""
+    """Build the executor named by the ``executor`` parameter."""
     if kind == 'events':
         from rclpy.experimental import EventsExecutor
         return EventsExecutor()
@@ -418,6 +441,7 @@ def main(args=None):
         executor = build_executor(node.get_parameter('executor').value)
         node.start(qos)
         executor.add_node(node)
+        node.prioritize_executor_thread()
         # EventsExecutor.spin() here never sees SIGINT/SIGTERM; spin_once does.
         while rclpy.ok():
             executor.spin_once(timeout_sec=0.1)

@@ -67,10 +67,23 @@ def _plot_frequency_response(path, k, cn_amp, cn_phase, cm_amp, cm_phase, args):
 
 
 def bench(args):
-    """Print the model benchmark figures."""
+    """Print the model's (or with ``--node``, the node's) benchmark figures."""
+    if args.node:
+        from airfoil_ros.node_bench import run_node_benchmarks
+        extra = ['-p', f'realtime_priority:={args.realtime_priority}']
+        for assignment in args.set or ():
+            extra += ['-p', assignment]
+        run_node_benchmarks(args.rates, args.duration, args.variants, extra)
+        return 0
     from airfoil_ros.bench import run_model_benchmarks
     run_model_benchmarks(repeats=args.repeats)
     return 0
+
+
+def demo(args):
+    """Run motion_node driving airloads_node with a live summary."""
+    from airfoil_ros.demo import run_demo
+    return run_demo(args.duration, args.mcap)
 
 
 def build_parser():
@@ -93,8 +106,26 @@ def build_parser():
     sub.add_argument('--plot', help='also plot to this PNG file (needs matplotlib)')
     sub.set_defaults(run=freq)
 
+    sub = commands.add_parser('demo', help='stream airloads on a demo motion (Fig. 8 case)')
+    sub.add_argument('--duration', type=float, default=10.0, help='seconds to run')
+    sub.add_argument('--mcap', default='', help='log the run to this MCAP file or folder')
+    sub.set_defaults(run=demo)
+
     sub = commands.add_parser('bench', help='model speed and memory figures')
     sub.add_argument('--repeats', type=int, default=5, help='runs per figure')
+    sub.add_argument('--node', action='store_true',
+                     help='benchmark airloads_node in real time instead of the model')
+    sub.add_argument('--rates', type=float, nargs='+', default=[1000.0, 2000.0, 5000.0],
+                     help='--node: tick rates [Hz]')
+    sub.add_argument('--duration', type=float, default=30.0, help='--node: seconds a case')
+    sub.add_argument('--variants', nargs='+', default=['thread+events'],
+                     choices=('thread+events', 'thread+single', 'timer+events',
+                              'timer+single'),
+                     help='--node: tick source + executor designs to compare')
+    sub.add_argument('--set', action='append', metavar='NAME:=VALUE',
+                     help='--node: another airloads_node parameter (repeatable)')
+    sub.add_argument('--realtime-priority', type=int, default=0,
+                     help='--node: SCHED_FIFO priority of the tick thread (0 = off)')
     sub.set_defaults(run=bench)
     return parser
 

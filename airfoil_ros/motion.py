@@ -163,8 +163,8 @@ class CsvMotion:
         t = np.asarray(t, dtype=float)
         if self.loop:
             t = self.time[0] + np.mod(t - self.time[0], self.time[-1] - self.time[0])
-        return tuple(np.interp(t, self.time, column) for column in (self.alpha, self.q,
-                                                                      self.mach))
+        columns = (self.alpha, self.q, self.mach)
+        return tuple(np.interp(t, self.time, column) for column in columns)
 
 
 MOTIONS = ('pitch', 'plunge', 'ramp', 'step', 'rotor', 'csv')
@@ -183,7 +183,7 @@ def build_motion(kind, values):
     if kind == 'pitch':
         flat = list(v['harmonics'])
         if len(flat) % 3:
-            raise ValueError(f"harmonics = {flat}: expected [n, amplitude, phase, ...] triples")
+            raise ValueError(f'harmonics = {flat}: expected [n, amplitude, phase, ...] triples')
         harmonics = tuple(zip(flat[0::3], flat[1::3], flat[2::3]))
         return PitchOscillation(v['mach'], v['alpha_mean'], v['alpha_amplitude'], omega,
                                 harmonics=harmonics, **geometry)

@@ -9,13 +9,14 @@ node's clock (sim time aware) since start, at ``rate_hz``.
 import math
 import sys
 
+from airfoil_ros.airloads_node import build_qos
 from airfoil_ros.motion import build_motion, MOTIONS
 from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
 import rclpy
 from rclpy._rclpy_pybind11 import RCLError
 from rclpy.executors import ExternalShutdownException
+from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
-from rclpy.qos import qos_profile_sensor_data, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import Float64
 
 # name: (default, description, (low, high) or None)
@@ -76,19 +77,14 @@ class MotionNode(Node):
         if self.duration and t > self.duration:
             self.finished = True
             return
-        if not self.context.ok():        # shutting down: the publishers are invalid
-            return
         message = self._message
-        for publisher, value in zip(self._input_pubs, self.motion(t)):
-            message.data = float(value)
-            publisher.publish(message)
-
-
-def build_qos(kind):
-    """QoS of the motion topics: reliable depth 10, or sensor_data."""
-    if kind == 'sensor_data':
-        return qos_profile_sensor_data
-    return QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+        try:
+            for publisher, value in zip(self._input_pubs, self.motion(t)):
+                message.data = float(value)
+                publisher.publish(message)
+        except RCLError:
+            if self.context.ok():
+                raise                      # else: shutting down, the publishers are gone
 
 
 def main(args=None):
@@ -97,8 +93,12 @@ def main(args=None):
     node = None
     try:
         node = MotionNode()
+        # EventsExecutor: a 1 kHz timer at a third of the CPU of SingleThreadedExecutor
+        # here; its spin() never sees SIGINT, so spin_once in a loop.
+        executor = EventsExecutor()
+        executor.add_node(node)
         while rclpy.ok() and not node.finished:
-            rclpy.spin_once(node, timeout_sec=0.1)
+            executor.spin_once(timeout_sec=0.1)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except RCLError:                  # the context went invalid between ok() and the wait

@@ -109,7 +109,7 @@ class NodeConfig:
 
 
 def _table(name, value):
-    """A table parameter as AirfoilParams takes it (None for cn_alpha = 0)."""
+    """Convert a table parameter as AirfoilParams takes it (None for cn_alpha = 0)."""
     if isinstance(value, (int, float)) and not isinstance(value, bool):
         if name == 'cn_alpha' and value == 0:
             return None
@@ -158,7 +158,7 @@ def defaults():
 
 
 def markdown_table():
-    """The README's parameter list, from ``PARAMETERS``."""
+    """Write the README's parameter list from ``PARAMETERS``."""
     lines = ['| parameter | default | range | description |', '|---|---|---|---|']
     for spec in PARAMETERS:
         if spec.choices:

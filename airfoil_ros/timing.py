@@ -38,7 +38,7 @@ class Histogram:
             self.max_ns = duration_ns
 
     def percentile_us(self, percent):
-        """The ``percent`` percentile [us], or NaN when empty."""
+        """Return the ``percent`` percentile [us], or NaN when empty."""
         if self.count == 0:
             return float('nan')
         rank = int(np.ceil(percent / 100.0 * self.count))
@@ -105,6 +105,29 @@ class TickSchedule:
         self.start_ns = current - self.index * self.period_ns
         if self.deadline_ns < now_ns:
             self.start_ns = now_ns - (self.index + 1) * self.period_ns
+
+
+def bare_loop_figures(rate_hz, duration_s, wake_early_ns=100_000):
+    """Run a bare tick loop (no ROS, no work) in this thread: the machine's floor.
+
+    Returns a dict of ticks, missed ticks, miss events and lateness p50/p99/max [us].
+    """
+    set_timer_slack(1)
+    schedule = TickSchedule(round(1e9 / rate_hz), time.monotonic_ns())
+    lateness = Histogram()
+    ticks = missed = events = 0
+    end = time.monotonic_ns() + int(duration_s * 1e9)
+    while time.monotonic_ns() < end:
+        schedule.wait(wake_early_ns)
+        periods, late = schedule.advance(time.monotonic_ns())
+        lateness.add(late)
+        ticks += 1
+        if periods > 1:
+            missed += periods - 1
+            events += 1
+    return {'ticks': ticks, 'missed': missed, 'events': events,
+            'p50': lateness.percentile_us(50), 'p99': lateness.percentile_us(99),
+            'max': lateness.max_ns / 1000}
 
 
 def set_timer_slack(slack_ns=1):

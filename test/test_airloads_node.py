@@ -1,0 +1,199 @@
+# Copyright 2026 airfoil_ros developers
+# SPDX-License-Identifier: Apache-2.0
+"""airloads_node in process: real rclpy and DDS, ticks driven by /clock (sim time)."""
+
+import math
+import re
+
+from airfoil_ros.model import AirfoilParams, simulate
+import numpy as np
+import pytest
+from rclpy.parameter import Parameter
+from rig import Rig
+
+MACH = 0.4
+CN_ALPHA = 2 * math.pi / math.sqrt(1 - MACH ** 2)
+
+
+@pytest.fixture
+def rig(request):
+    overrides = getattr(request, 'param', {})
+    made = Rig(**overrides)
+    yield made
+    made.close()
+
+
+def test_ticks_follow_clock_and_match_simulate(rig):
+    rate = rig.node.config.rate_hz
+    t = np.arange(120) / rate
+    alpha = math.radians(2.0) + math.radians(4.0) * np.sin(2 * math.pi * 25.0 * t)
+    q = 0.01 * np.cos(2 * math.pi * 25.0 * t)
+    outputs = []
+    for a, b in zip(alpha, q):
+        rig.send(alpha=a, q=b, mach=MACH)
+        outputs.append(rig.tick())
+    stamps = [m.header.stamp.sec * 10**9 + m.header.stamp.nanosec for m in rig.airloads]
+    assert np.all(np.diff(stamps) == rig.node.config.period_ns)    # one tick per period
+    expected = simulate(AirfoilParams(mach_min=0.05, mach_max=0.95), t, alpha, q, MACH)
+    for name, values in zip(('cn', 'cm', 'cc', 'cd'), expected):
+        got = np.array([out[name] for out in outputs])
+        np.testing.assert_allclose(got, values, rtol=0, atol=1e-9)
+    np.testing.assert_allclose([out['alpha'] for out in outputs], alpha, rtol=0, atol=0)
+
+
+def test_nothing_is_published_until_every_input_arrived(rig):
+    rig.send(alpha=0.05, mach=MACH)
+    assert rig.tick(expect_output=False) is None
+    assert rig.airloads == []
+    rig.send(q=0.0)
+    out = rig.tick()
+    assert out['cn'] == pytest.approx(CN_ALPHA * 0.05, rel=1e-12)     # steady start
+
+
+def test_clock_jump_is_one_exact_multi_period_step(rig):
+    rig.send(alpha=0.0, q=0.0, mach=MACH)
+    rig.tick()
+    rig.send(alpha=0.05)
+    jumped = rig.tick(periods=7)
+    t = np.arange(8) / rig.node.config.rate_hz
+    alpha = np.linspace(0.0, 0.05, 8)
+    expected = simulate(AirfoilParams(mach_min=0.05, mach_max=0.95), t, alpha, 0.0, MACH)
+    assert jumped['cn'] == pytest.approx(expected.cn[-1], abs=1e-12)
+    _, values = rig.latest_diagnostics()
+    assert int(values['missed_ticks_total']) >= 6
+
+
+@pytest.mark.parametrize('name, value, reason', (
+    ('alpha', math.nan, 'not finite'), ('q', math.inf, 'not finite'),
+    ('mach', 1.2, 'outside the valid range'), ('mach', 0.01, 'outside the valid range')),
+    ids=('alpha-nan', 'q-inf', 'mach-1.2', 'mach-0.01'))
+def test_bad_inputs_are_rejected_and_the_last_valid_value_held(rig, name, value, reason):
+    rig.send(alpha=0.05, q=0.0, mach=MACH)
+    before = rig.tick()
+    rig.send(**{name: value})
+    after = rig.tick()
+    assert after == pytest.approx(before, rel=1e-12, abs=1e-15)   # same inputs, steady
+    status, values = rig.latest_diagnostics()
+    assert values[f'{name}_rejected'] == '1'
+    assert f'1 {name} rejected' in status.message
+
+
+@pytest.mark.parametrize('rig', [{'initial': 'rest'}], indirect=True)
+def test_reset_returns_to_the_initial_condition(rig):
+    alpha = 0.05
+    rig.send(alpha=alpha, q=0.0, mach=MACH)
+    first = rig.tick()
+    assert first['cn'] == pytest.approx(4 * alpha / MACH, rel=1e-12)    # piston theory
+    for _ in range(50):
+        settled = rig.tick()
+    assert settled['cn'] == pytest.approx(CN_ALPHA * alpha, rel=5e-3)   # lags settled
+    assert rig.reset().success
+    again = rig.tick()
+    assert again['cn'] == pytest.approx(4 * alpha / MACH, rel=1e-12)
+    assert again['cm'] == pytest.approx(-alpha / MACH, rel=1e-12)
+
+
+@pytest.mark.parametrize('name, value, reason', (
+    ('rate_hz', 0.0, 'rate_hz'),
+    ('mach_max', 0.01, r'Mach limits \[0.05, 0.01\]'),
+    ('cn_alpha', [0.3], r'cn_alpha = \[0.3\]: expected a number or a flat list'),
+    ('x_ac', [0.3, 0.25, 0.2, 0.24], r'strictly increasing: 0.2 follows 0.3'),
+    ('initial', 'hot', r"initial = 'hot' is not one of"),
+    ('cn_alpha', -1.0, r'cn_alpha = -1.0 must be 0 \(2 pi/beta\) or > 0'),
+), ids=('rate', 'mach-limits', 'short-table', 'unsorted-table', 'initial', 'negative-slope'))
+def test_bad_parameters_are_rejected_with_a_reason(rig, name, value, reason):
+    result = rig.node.set_parameters([Parameter(name, value=value)])[0]
+    assert not result.successful
+    assert re.search(reason, result.reason), result.reason
+    assert rig.node.get_parameter(name).value != value
+
+
+def test_parameter_change_takes_effect_at_the_next_tick(rig):
+    alpha = 0.05
+    rig.send(alpha=alpha, q=0.0, mach=MACH)
+    before = rig.tick()
+    assert before['cm'] == pytest.approx(0.0, abs=1e-15)
+    table = [0.3, 0.23, 0.5, 0.21]                       # x_ac = 0.22 at M = 0.4
+    assert rig.node.set_parameters([Parameter('x_ac', value=table)])[0].successful
+    after = rig.tick()
+    assert after['cm'] == pytest.approx((0.25 - 0.22) * CN_ALPHA * alpha, rel=1e-9)
+    assert rig.node.set_parameters([Parameter('cn_alpha', value=6.0)])[0].successful
+    slope = rig.tick()
+    # The lags carry over; the explicit slope changes at once.
+    assert slope['cn'] == pytest.approx(6.0 * alpha, rel=1e-12)
+
+
+@pytest.mark.parametrize('rig', [{'input_timeout': 0.05, 'stale_policy': 'stop'}],
+                         indirect=True)
+def test_stale_inputs_stop_publication_until_fresh(rig):
+    rig.send(alpha=0.05, q=0.0, mach=MACH)
+    assert rig.tick() is not None
+    rig.spin_for(0.1)                                   # older than input_timeout
+    assert rig.tick(expect_output=False) is None
+    status, _ = rig.latest_diagnostics()
+    assert status.level == status.WARN and 'stale: alpha, mach, q (stop)' in status.message
+    rig.send(alpha=0.05, q=0.0, mach=MACH)
+    assert rig.tick() is not None
+
+
+@pytest.mark.parametrize('rig', [{'input_timeout': 0.05}], indirect=True)
+def test_stale_inputs_are_held_by_default(rig):
+    rig.send(alpha=0.05, q=0.0, mach=MACH)
+    rig.tick()
+    rig.spin_for(0.1)
+    assert rig.tick()['alpha'] == 0.05
+    status, _ = rig.latest_diagnostics()
+    assert 'stale' in status.message and status.level == status.WARN
+
+
+@pytest.mark.parametrize('rig', [{'q_source': 'derivative'}], indirect=True)
+def test_pitch_rate_from_alpha_derivative(rig):
+    rig.send(alpha=0.0, mach=MACH)
+    assert rig.tick()['q'] == 0.0
+    rig.send(alpha=0.001)
+    q = rig.tick()['q']
+    alpha_dot = 0.001 * rig.node.config.rate_hz
+    assert q == pytest.approx(alpha_dot * 0.3 / (MACH * 340.3), rel=1e-12)
+
+
+def test_alpha_beyond_attached_flow_warns_but_computes(rig):
+    alpha = math.radians(20.0)
+    rig.send(alpha=alpha, q=0.0, mach=MACH)
+    out = rig.tick()
+    assert out['cn'] == pytest.approx(CN_ALPHA * alpha, rel=1e-12)
+    _, values = rig.latest_diagnostics()
+    assert int(values['alpha_beyond_attached_ticks']) >= 1
+
+
+def test_diagnostics_report_rates_and_input_ages(rig):
+    rig.send(alpha=0.0, q=0.0, mach=MACH)
+    for _ in range(5):
+        rig.tick()
+    status, values = rig.latest_diagnostics()
+    assert status.level == status.OK and status.message == 'ok'
+    for key in ('rate_hz_achieved', 'tick_lateness_p99_us', 'missed_ticks_total',
+                'alpha_age_s', 'mach_range', 'latency_p99_us_total'):
+        assert key in values
+    assert values['mach_range'] == '0.05 .. 0.95'
+    assert float(values['alpha_age_s']) >= 0.0
+
+
+@pytest.mark.parametrize('name', ('airloads_node.yaml', 'measured_tables.yaml'))
+def test_shipped_parameter_files_load(name):
+    import rclpy
+    from airfoil_ros.airloads_node import AirloadsNode
+    from airfoil_ros.demo import config_file
+    from airfoil_ros.parameters import defaults, node_config
+    context = rclpy.Context()
+    rclpy.init(context=context, args=['--ros-args', '--params-file', str(config_file(name))])
+    node = AirloadsNode(context=context)
+    try:
+        if name == 'airloads_node.yaml':     # the default file states every default
+            assert node.config == node_config(defaults())
+        else:
+            assert node.config.airfoil.mach_range == (0.2, 0.8)
+            assert node.config.airfoil.lift_slope(0.45) == pytest.approx(7.175, rel=1e-12)
+            assert node.config.airfoil.aerodynamic_centre(0.45) == pytest.approx(0.2325)
+    finally:
+        node.destroy_node()
+        context.try_shutdown()

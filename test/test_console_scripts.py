@@ -1,0 +1,152 @@
+# Copyright 2026 airfoil_ros developers
+# SPDX-License-Identifier: Apache-2.0
+"""The console scripts as subprocesses: real DDS between processes, clean shutdown."""
+
+import math
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+
+from airfoil_ros.airloads_node import AIRLOADS_FIELDS
+from airfoil_ros.model import AirfoilParams, simulate
+import numpy as np
+import pytest
+import rclpy
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64
+
+BIN = os.path.dirname(sys.executable)
+PARAMS = AirfoilParams(mach_min=0.05, mach_max=0.95)
+
+
+def _script(name):
+    path = shutil.which(name, path=BIN + os.pathsep + os.environ.get('PATH', ''))
+    assert path is not None, f'{name} is not installed: pip install -e .'
+    return path
+
+
+def _start(name, *ros_args):
+    return subprocess.Popen([_script(name), '--ros-args', *ros_args],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+def _stop(process, sig=signal.SIGINT):
+    process.send_signal(sig)
+    out, err = process.communicate(timeout=15)
+    return process.returncode, out + err
+
+
+class Probe:
+    """Publishers of inputs and /clock and a recorder of airloads, in this process."""
+
+    def __init__(self):
+        self.context = rclpy.Context()
+        rclpy.init(context=self.context)
+        self.node = Node('probe', context=self.context)
+        qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+        self.inputs = {name: self.node.create_publisher(Float64, name, qos)
+                       for name in ('alpha', 'q', 'mach')}
+        self.clock = self.node.create_publisher(Clock, '/clock', 10)
+        self.airloads = []
+        self.node.create_subscription(JointState, 'airloads', self.airloads.append, qos)
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+
+    def spin_until(self, condition, timeout=20.0):
+        end = time.monotonic() + timeout
+        while not condition():
+            assert time.monotonic() < end, 'timed out'
+            self.executor.spin_once(timeout_sec=0.01)
+
+    def close(self):
+        self.executor.shutdown()
+        self.node.destroy_node()
+        self.context.try_shutdown()
+
+
+@pytest.fixture
+def probe():
+    made = Probe()
+    yield made
+    made.close()
+
+
+def _stamp(message):
+    return message.header.stamp.sec * 1_000_000_000 + message.header.stamp.nanosec
+
+
+def test_node_process_driven_by_clock_matches_simulate(probe):
+    node = _start('airloads_node', '-p', 'use_sim_time:=true', '-p', 'rate_hz:=500.0')
+    try:
+        probe.spin_until(lambda: probe.node.count_subscribers('alpha') > 0
+                         and probe.node.count_subscribers('/clock') > 0
+                         and probe.node.count_publishers('airloads') > 0)
+        period = 2_000_000
+        t = np.arange(60) * period * 1e-9
+        alpha = 0.03 * np.sin(2 * math.pi * 10 * t)
+        q = 0.004 * np.cos(2 * math.pi * 10 * t)
+        mach = 0.5 + 0.1 * np.sin(2 * math.pi * 5 * t)
+        for k, sample in enumerate(zip(alpha, q, mach)):
+            for publisher, value in zip(probe.inputs.values(), sample):
+                publisher.publish(Float64(data=float(value)))
+            # Inputs and clock travel on separate topics: give the inputs a head start.
+            probe.executor.spin_once(timeout_sec=0.02)
+            probe.clock.publish(Clock(clock=rclpy.time.Time(
+                nanoseconds=10**9 + k * period).to_msg()))
+            probe.spin_until(lambda: probe.airloads and _stamp(probe.airloads[-1])
+                             == 10**9 + k * period)
+    finally:
+        code, output = _stop(node)
+    assert code == 0 and 'Traceback' not in output, output
+    got = np.array([m.position for m in probe.airloads])
+    np.testing.assert_array_equal(got[:, :3], np.column_stack([alpha, q, mach]))
+    expected = simulate(PARAMS, t, alpha, q, mach)
+    np.testing.assert_allclose(got[:, 3:], np.column_stack(expected), rtol=0, atol=1e-9)
+
+
+def test_motion_node_drives_airloads_node_in_real_time(probe):
+    node = _start('airloads_node', '-p', 'rate_hz:=1000.0')
+    probe.spin_until(lambda: probe.node.count_publishers('airloads') > 0
+                     and probe.node.count_subscribers('alpha') > 0)
+    motion = _start('motion_node', '-p', 'motion:=pitch', '-p', 'mach:=0.4', '-p', 'k:=0.075')
+    try:
+        probe.spin_until(lambda: len(probe.airloads) >= 1500)
+    finally:
+        results = [_stop(process) for process in (motion, node)]
+    for code, output in results:
+        assert code == 0 and 'Traceback' not in output, output
+    # Every tick carries the inputs it used: re-running the model over them at the
+    # recorded tick times (gaps of missed ticks included) must reproduce the loads.
+    stamps = np.array([_stamp(m) for m in probe.airloads], dtype=np.int64)
+    assert np.all(np.diff(stamps) % 1_000_000 == 0) and np.all(np.diff(stamps) > 0)
+    got = np.array([m.position for m in probe.airloads])
+    fields = dict(zip(AIRLOADS_FIELDS, got.T))
+    expected = simulate(PARAMS, (stamps - stamps[0]) * 1e-9, fields['alpha'], fields['q'],
+                        fields['mach'])
+    np.testing.assert_allclose(got[:, 3:], np.column_stack(expected), rtol=0, atol=1e-9)
+    assert np.ptp(fields['alpha']) > math.radians(8.0)       # the 5 deg pitch motion
+    assert np.all(fields['mach'] == 0.4)
+
+
+@pytest.mark.parametrize('sig', (signal.SIGINT, signal.SIGTERM), ids=('SIGINT', 'SIGTERM'))
+@pytest.mark.parametrize('name', ('airloads_node', 'motion_node'))
+def test_signals_shut_down_cleanly(name, sig):
+    process = _start(name)
+    time.sleep(1.5)
+    code, output = _stop(process, sig)
+    assert code == 0, output
+    assert 'Traceback' not in output and 'RCLError' not in output, output
+
+
+def test_bad_parameter_file_value_is_reported(tmp_path):
+    process = _start('airloads_node', '-p', 'rate_hz:=0.0')
+    out, err = process.communicate(timeout=15)
+    assert process.returncode == 2
+    assert 'rate_hz' in err
