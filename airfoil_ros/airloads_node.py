@@ -9,11 +9,14 @@ the tick to the MCAP logger. Topics (``std_msgs/Float64``, SI units): in
 combined ``airloads`` (``sensor_msgs/JointState``, see ``AIRLOADS_FIELDS``).
 """
 
+import json
 import math
 import sys
 import threading
 import time
 
+from airfoil_ros import __version__
+from airfoil_ros.bag import BagWriter
 from airfoil_ros.model import Model, ModelInputError, nondimensional_pitch_rate
 from airfoil_ros.parameters import node_config, ParameterError, PARAMETERS
 from airfoil_ros.timing import (
@@ -95,7 +98,7 @@ class AirloadsNode(Node):
         self._stop = threading.Event()
         self._thread = None
         self._timer = None
-        self._logger_sink = None
+        self._log = None
         self._realtime_notes = []
 
     # --- set-up -----------------------------------------------------------------------
@@ -105,9 +108,8 @@ class AirloadsNode(Node):
         values.update({p.name: p.value for p in overrides})
         return values
 
-    def start(self, qos, logger_sink=None):
+    def start(self, qos):
         """Create topics, services and the tick source with ``qos``; start ticking."""
-        self._logger_sink = logger_sink
         self._subscriptions_by_input = {
             name: self.create_subscription(Float64, name, self._input_callback(name), qos)
             for name in INPUTS}
@@ -117,8 +119,8 @@ class AirloadsNode(Node):
         self.create_service(Trigger, '~/reset', self._on_reset)
         self.create_timer(self.get_parameter('diagnostics_period').value,
                           self._publish_diagnostics)
-        self._message = JointState(name=list(AIRLOADS_FIELDS))
-        self._message.header.frame_id = 'airfoil'
+        self._message = airloads_message(0, ())
+        self._open_log(qos)
         self._scalar = Float64()
         sim_time = self.get_parameter('use_sim_time').value
         if self.get_parameter('tick_source').value == 'thread' and not sim_time:
@@ -131,6 +133,36 @@ class AirloadsNode(Node):
             f'stepping at {self.config.rate_hz:g} Hz '
             f"({'ROS timer' if self._thread is None else 'tick thread'}"
             f"{', sim time' if sim_time else ''}); waiting for inputs")
+
+    def _open_log(self, qos):
+        path = self.get_parameter('mcap_path').value
+        if not path:
+            return
+        topics = {subscription.topic_name: (Float64, qos, lambda value: Float64(data=value))
+                  for subscription in self._subscriptions_by_input.values()}
+        topics[self._airloads_pub.topic_name] = (JointState, qos,
+                                                 lambda item: airloads_message(*item))
+        topics[self._diagnostics_pub.topic_name] = (DiagnosticArray, QoSProfile(depth=10),
+                                                    None)
+        self._log = BagWriter(path, topics, self.get_parameter('log_queue').value,
+                              self.get_parameter('log_flush_period').value)
+        self._log_topics = {name: subscription.topic_name
+                            for name, subscription in self._subscriptions_by_input.items()}
+        error = self._log.open()
+        if error:
+            self.get_logger().error(f'MCAP logging off: {error}; streaming continues')
+            return
+        self._log_configuration(None)
+        self.get_logger().info(f'logging to {self._log.file_path}')
+
+    def _log_configuration(self, tick_ns):
+        """Record what a replay needs: model parameters, rate, initial condition."""
+        self._log.put_metadata('airfoil_ros', {
+            'package_version': __version__, 'from_tick_ns': str(tick_ns or 0),
+            'rate_hz': repr(self.config.rate_hz), 'initial': self.config.initial,
+            'q_source': self.config.q_source,
+            'airfoil_params': json.dumps(self.config.airfoil.to_dict()),
+            'node_parameters': json.dumps(self._parameter_values())})
 
     def _input_callback(self, name):
         latch = self._latches[name]
@@ -146,6 +178,8 @@ class AirloadsNode(Node):
             latch.value = value
             latch.receive_ns = time.monotonic_ns()
             latch.received += 1
+            if self._log is not None:
+                self._log.put(self._log_topics[name], self.get_clock().now().nanoseconds, value)
         return accept
 
     def _input_error(self, name, value):
@@ -177,7 +211,7 @@ class AirloadsNode(Node):
         response.message = f'model returns to its {self.config.initial} initial condition'
         return response
 
-    def _take_pending(self):
+    def _take_pending(self, tick_ns):
         config, self._pending_config = self._pending_config, None
         if config is None:
             return
@@ -191,6 +225,8 @@ class AirloadsNode(Node):
             except ModelInputError:      # last Mach outside the new range: start over
                 self._model.reset()
         self.config = config
+        if self._log is not None:
+            self._log_configuration(tick_ns)
         if changed_rate:
             return config.period_ns
         return None
@@ -264,7 +300,8 @@ class AirloadsNode(Node):
 
     def _tick(self, periods, lateness_ns, tick_ns):
         """Advance the model ``periods`` periods and publish; return a new period or None."""
-        new_period = self._take_pending() if self._pending_config is not None else None
+        new_period = (self._take_pending(tick_ns) if self._pending_config is not None
+                      else None)
         counts = self._counts
         counts['ticks'] += 1
         if periods > 1:
@@ -276,6 +313,8 @@ class AirloadsNode(Node):
             self._reset_requested = False
             self._model.reset()
             self._alpha_previous = None
+            if self._log is not None:
+                self._log.put_metadata('airfoil_ros.reset', {'tick_ns': str(tick_ns)})
         inputs = self._latest_inputs(periods)
         if inputs is None:
             return new_period
@@ -292,11 +331,14 @@ class AirloadsNode(Node):
                 f'|alpha| = {abs(alpha):.4f} rad exceeds alpha_attached_max = '
                 f'{self.config.alpha_attached_max:.4f} rad: attached-flow model, no stall',
                 throttle_duration_sec=5.0)
+        values = (alpha, q, mach, cn, cm, cc, cd)
+        if self._log is not None:             # every step is logged, published or not
+            self._log.put(self._airloads_pub.topic_name, tick_ns, (tick_ns, values))
         if self._stale and self.config.stale_policy == 'stop':
             return new_period
         message = self._message
         message.header.stamp.sec, message.header.stamp.nanosec = divmod(tick_ns, 1_000_000_000)
-        message.position = [alpha, q, mach, cn, cm, cc, cd]
+        message.position = values
         self._airloads_pub.publish(message)
         if self.config.publish_separate:
             scalar = self._scalar
@@ -304,8 +346,6 @@ class AirloadsNode(Node):
                 scalar.data = value
                 publisher.publish(scalar)
         counts['published'] += 1
-        if self._logger_sink is not None:
-            self._logger_sink.tick(tick_ns, message)
         done = time.monotonic_ns()
         alpha_receive = self._latches['alpha'].receive_ns
         if alpha_receive > self._last_tick_ns:
@@ -370,7 +410,7 @@ class AirloadsNode(Node):
             'mach_range': '{:g} .. {:g}'.format(*self.config.airfoil.mach_range),
             'alpha_beyond_attached_ticks': self._counts['alpha_beyond_attached'],
             'step_errors': self._counts['step_errors'],
-            'logger': self._logger_sink.status() if self._logger_sink else 'off',
+            'logger': self._log.status() if self._log else 'off',
         }
         values.update({f'{key}_total': value for key, value in self.timing_summary().items()})
         level, problems = DiagnosticStatus.OK, []
@@ -389,15 +429,18 @@ class AirloadsNode(Node):
             level = DiagnosticStatus.WARN
             problems.append(f"stale: {', '.join(sorted(self._stale))} "
                             f'({self.config.stale_policy})')
-        if self._logger_sink is not None and self._logger_sink.failed():
+        if self._log is not None and self._log.failed():
             level = DiagnosticStatus.ERROR
-            problems.append(f'logging failed: {self._logger_sink.status()}')
+            problems.append(f'logging failed: {self._log.status()}')
         status.level = level
         status.message = '; '.join(problems) if problems else 'ok'
         status.values = [KeyValue(key=key, value=str(value)) for key, value in values.items()]
         array = DiagnosticArray(status=[status])
         array.header.stamp = self.get_clock().now().to_msg()
         self._diagnostics_pub.publish(array)
+        if self._log is not None:
+            self._log.put(self._diagnostics_pub.topic_name,
+                          self.get_clock().now().nanoseconds, array)
         window.clear()
         self._lateness_spare = window
 
@@ -406,6 +449,8 @@ class AirloadsNode(Node):
         self._stop.set()
         if self._thread is not None:
             self._thread.join(timeout=2.0)
+        if self._log is not None:
+            self._log.close()
         text = 'run summary: ' + ', '.join(
             f'{key} {value:.0f}' if isinstance(value, float) else f'{key} {value}'
             for key, value in self.timing_summary().items())
@@ -414,6 +459,14 @@ class AirloadsNode(Node):
         else:                              # after SIGINT/SIGTERM /rosout is gone
             print(f'[INFO] [{self.get_name()}]: {text}', file=sys.stderr)
         return super().destroy_node()
+
+
+def airloads_message(tick_ns, values):
+    """Build the combined message: JointState with AIRLOADS_FIELDS as names."""
+    message = JointState(name=list(AIRLOADS_FIELDS), position=list(values))
+    message.header.frame_id = 'airfoil'
+    message.header.stamp.sec, message.header.stamp.nanosec = divmod(tick_ns, 1_000_000_000)
+    return message
 
 
 def build_qos(kind, depth=10):

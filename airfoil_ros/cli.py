@@ -4,7 +4,9 @@
 
 import argparse
 import csv
+import json
 import sys
+import time
 
 from airfoil_ros.model import AirfoilParams, frequency_response
 import numpy as np
@@ -86,6 +88,65 @@ def demo(args):
     return run_demo(args.duration, args.mcap)
 
 
+def replay(args):
+    """Re-run the model on a bag's recorded inputs and compare with its loads."""
+    from airfoil_ros.replay import compare, plot_replay
+    start = time.perf_counter()
+    recording, replayed, errors = compare(args.bag)
+    elapsed = time.perf_counter() - start
+    rate = json.loads(recording.configs[0][1]['node_parameters'])['rate_hz']
+    print(f'{args.bag}: {len(recording.stamps_ns)} ticks at {rate:g} Hz, '
+          f'{len(recording.resets)} resets, {len(recording.configs) - 1} parameter changes; '
+          f'read and replayed in {elapsed:.2f} s')
+    print(f"{'load':>5s} {'max error':>11s} {'rms error':>11s}")
+    for name, (largest, rms) in errors.items():
+        print(f'{name:>5s} {largest:11.3e} {rms:11.3e}')
+    if args.plot:
+        plot_replay(args.plot, recording, replayed)
+        print(f'plot: {args.plot}')
+    worst = max(largest for largest, _ in errors.values())
+    if worst > args.tolerance:
+        print(f'FAIL: max error {worst:.3e} > tolerance {args.tolerance:g}', file=sys.stderr)
+        return 1
+    print(f'PASS: max error {worst:.3e} <= tolerance {args.tolerance:g}')
+    return 0
+
+
+def info(args):
+    """Print a bag's topics, counts, duration and recorded parameters."""
+    from airfoil_ros.bag import mcap_files, read_metadata, read_summary
+    topics = read_summary(args.bag)
+    files = mcap_files(args.bag)
+    print(f"files: {', '.join(str(path) for path in files)} "
+          f'({sum(path.stat().st_size for path in files) / 2**20:.2f} MiB)')
+    if topics:
+        first = min(entry['first'] for entry in topics.values())
+        last = max(entry['last'] for entry in topics.values())
+        print(f'duration: {(last - first) * 1e-9:.3f} s, start {first * 1e-9:.9f} s, '
+              f"messages: {sum(entry['count'] for entry in topics.values())}")
+    for topic, entry in sorted(topics.items()):
+        print(f"  {topic:16s} {entry['type']:38s} {entry['count']:9d}")
+    for name, data in read_metadata(args.bag):
+        if name == 'airfoil_ros':
+            print(f"airfoil_ros {data['package_version']}, from tick {data['from_tick_ns']}: "
+                  f"rate {data['rate_hz']} Hz, initial {data['initial']}, "
+                  f"q from {data['q_source']}")
+            for key, value in json.loads(data['airfoil_params']).items():
+                print(f'  {key} = {value}')
+        elif name == 'airfoil_ros.reset':
+            print(f"reset at tick {data['tick_ns']}")
+        elif name == 'rosbag2':
+            print('rosbag2 metadata record: present')
+    return 0
+
+
+def play(args):
+    """Publish a bag's inputs (and /clock) with their original timing."""
+    from airfoil_ros.play import play as play_bag
+    play_bag(args.bag, rate=args.rate, clock=args.clock)
+    return 0
+
+
 def build_parser():
     """Build the ``airfoil-ros`` argument parser."""
     parser = argparse.ArgumentParser(prog='airfoil-ros', description=__doc__)
@@ -111,6 +172,24 @@ def build_parser():
     sub.add_argument('--mcap', default='', help='log the run to this MCAP file or folder')
     sub.set_defaults(run=demo)
 
+    sub = commands.add_parser('replay', help='re-run the model on a bag and compare')
+    sub.add_argument('bag', help='an .mcap file or a bag folder written by airloads_node')
+    sub.add_argument('--tolerance', type=float, default=1e-9,
+                     help='largest accepted |replayed - recorded| (exit 1 above)')
+    sub.add_argument('--plot', help='plot recorded and replayed loads to this PNG')
+    sub.set_defaults(run=replay)
+
+    sub = commands.add_parser('info', help="a bag's topics, counts, duration, parameters")
+    sub.add_argument('bag')
+    sub.set_defaults(run=info)
+
+    sub = commands.add_parser('play', help="publish a bag's input topics in real time")
+    sub.add_argument('bag')
+    sub.add_argument('--rate', type=float, default=1.0, help='playback speed factor')
+    sub.add_argument('--clock', action='store_true',
+                     help='also publish /clock at every recorded tick time')
+    sub.set_defaults(run=play)
+
     sub = commands.add_parser('bench', help='model speed and memory figures')
     sub.add_argument('--repeats', type=int, default=5, help='runs per figure')
     sub.add_argument('--node', action='store_true',
@@ -135,7 +214,7 @@ def main(argv=None):
     args = build_parser().parse_args(argv)
     try:
         return args.run(args)
-    except ValueError as error:
+    except (ValueError, OSError) as error:
         print(f'airfoil-ros {args.command}: {error}', file=sys.stderr)
         return 2
 

@@ -201,6 +201,26 @@ class AirfoilParams:
                 f'the Mach tables and limits leave no valid Mach range '
                 f'(from {low} to {high})')
 
+    def to_dict(self):
+        """Plain values (tables as ``{'mach': [...], 'value': [...]}``), e.g. for JSON."""
+        values = {}
+        for item in fields(self):
+            value = getattr(self, item.name)
+            if isinstance(value, MachTable):
+                value = {'mach': list(value.mach), 'value': list(value.value)}
+            values[item.name] = value
+        return values
+
+    @classmethod
+    def from_dict(cls, values):
+        """Inverse of ``to_dict``."""
+        values = dict(values)
+        for name in ('cn_alpha', 'x_ac'):
+            if isinstance(values.get(name), dict):
+                values[name] = MachTable(tuple(values[name]['mach']),
+                                         tuple(values[name]['value']))
+        return cls(**values)
+
     @property
     def mach_range(self):
         """(low, high): the closed Mach range covered by the limits and the tables."""

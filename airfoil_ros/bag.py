@@ -1,0 +1,413 @@
+# Copyright 2026 airfoil_ros developers
+# SPDX-License-Identifier: Apache-2.0
+"""MCAP files in rosbag2's format (as Jazzy's rosbag2_storage_mcap writes them).
+
+Writing runs in a background thread fed by a bounded queue, so a real-time
+caller never waits on the disk: a full queue drops the message and counts it.
+Conventions (rosbag2 jazzy, ``rosbag2_storage_mcap/src/mcap_storage.cpp``):
+
+- header profile ``ros2``; one schema per type, name ``pkg/msg/Type``, encoding
+  ``ros2msg``, data = the .msg text followed by each dependency's text behind a
+  line of 80 ``=`` and ``MSG: pkg/Type`` (dependencies sorted, each once, as
+  ``LocalMessageDefinitionSource::get_full_text``);
+- message encoding ``cdr`` (``rclpy.serialization``), log and publish time in
+  integer nanoseconds;
+- channel metadata ``offered_qos_profiles`` (YAML, version-9 form) and
+  ``topic_type_hash`` (RIHS01, from the installed ``share/<pkg>/msg/<Type>.json``);
+- chunked (zstd), a Statistics record and the summary; the ``rosbag2`` metadata
+  record with ``serialized_metadata`` (BagMetadata version 9), and in a bag
+  folder a ``metadata.yaml`` as ``ros2 bag record`` writes.
+
+Chunks are finished at least every ``flush_period`` seconds, so after a crash
+(SIGKILL) the file reads up to the last finished chunk.
+"""
+
+from datetime import datetime
+import importlib
+import json
+import os
+from pathlib import Path
+import queue
+import re
+import sys
+import threading
+import time
+
+from mcap.exceptions import McapError
+from mcap.reader import make_reader, NonSeekingReader
+from mcap.records import Metadata
+from mcap.stream_reader import StreamReader
+from mcap.writer import CompressionType, Writer
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.serialization import deserialize_message, serialize_message
+import yaml
+
+ROS_DISTRO = 'jazzy'
+DELIMITER = '=' * 80 + '\n'
+# rosbag2_cpp's field-type patterns and primitive types for .msg dependencies.
+_FIELD_TYPE = re.compile(r'(?:^|\n)\s*([a-zA-Z0-9_/]+)(?:\[[^\]]*\])?\s+')
+_PRIMITIVES = {'bool', 'byte', 'char', 'float32', 'float64', 'int8', 'uint8', 'int16',
+               'uint16', 'int32', 'uint32', 'int64', 'uint64', 'string'}
+_TYPE_NAME = re.compile(r'^([a-zA-Z0-9_]+)/(?:msg/)?([a-zA-Z0-9_]+)$')
+_STOP = object()
+
+
+class BagError(ValueError):
+    """A bag cannot be read or lacks what a tool needs."""
+
+
+def _share_directories():
+    prefixes = os.environ.get('AMENT_PREFIX_PATH', '').split(os.pathsep)
+    prefixes.append(sys.prefix)          # ROS wheels in a venv install into <venv>/share
+    return [Path(prefix) / 'share' for prefix in prefixes if prefix]
+
+
+def _interface_file(type_name, extension):
+    match = _TYPE_NAME.match(type_name)
+    if match is None:
+        raise BagError(f'type {type_name!r} is not of the form pkg/msg/Type')
+    package, name = match.groups()
+    for share in _share_directories():
+        path = share / package / 'msg' / f'{name}.{extension}'
+        if path.exists():
+            return path
+    raise BagError(f'no {name}.{extension} for {type_name} in any share/ directory')
+
+
+def message_definition(type_name):
+    """Full ros2msg text of ``type_name`` with its dependencies, as rosbag2 writes it."""
+    seen = set()
+
+    def append(name):
+        package = _TYPE_NAME.match(name).group(1)
+        text = _interface_file(name, 'msg').read_text()
+        dependencies = set()
+        for field_type in _FIELD_TYPE.findall(text):
+            if field_type in _PRIMITIVES:
+                continue
+            dependencies.add(field_type if '/' in field_type else f'{package}/{field_type}')
+        for dependency in sorted(dependencies):
+            if dependency not in seen:
+                seen.add(dependency)
+                text += '\n' + DELIMITER + f'MSG: {dependency}\n' + append(dependency)
+        return text
+    return append(type_name)
+
+
+def type_hash(type_name):
+    """RIHS01 hash of ``type_name`` from its installed .json type description."""
+    description = json.loads(_interface_file(type_name, 'json').read_text())
+    full_name = _full_type_name(type_name)
+    for entry in description['type_hashes']:
+        if entry['type_name'] == full_name:
+            return entry['hash_string']
+    raise BagError(f'no type hash for {full_name}')
+
+
+def _full_type_name(type_name):
+    package, name = _TYPE_NAME.match(type_name).groups()
+    return f'{package}/msg/{name}'
+
+
+def type_name_of(message_class):
+    """``pkg/msg/Type`` of a generated message class."""
+    module = message_class.__module__.split('.')
+    return f'{module[0]}/msg/{message_class.__name__}'
+
+
+def message_class(type_name):
+    """Import the generated class of ``pkg/msg/Type``."""
+    package, name = _TYPE_NAME.match(type_name).groups()
+    return getattr(importlib.import_module(f'{package}.msg'), name)
+
+
+
+
+def _duration(value):
+    sec, nsec = divmod(value.nanoseconds, 1_000_000_000)
+    return {'sec': sec, 'nsec': nsec}
+
+
+def qos_profiles(profiles):
+    """rosbag2's version-9 ``offered_qos_profiles`` (a list of dicts) of QoSProfiles."""
+    # rmw's policy strings are the lower-case enum names (keep_last, best_effort, ...).
+    return [{
+        'history': p.history.name.lower(), 'depth': p.depth,
+        'reliability': p.reliability.name.lower(), 'durability': p.durability.name.lower(),
+        'deadline': _duration(p.deadline), 'lifespan': _duration(p.lifespan),
+        'liveliness': p.liveliness.name.lower(),
+        'liveliness_lease_duration': _duration(p.liveliness_lease_duration),
+        'avoid_ros_namespace_conventions': p.avoid_ros_namespace_conventions,
+    } for p in profiles]
+
+
+def bag_paths(path, now=None):
+    """(file, folder or None) for ``mcap_path``: a .mcap file, or a new bag folder in it."""
+    path = Path(path)
+    if path.suffix == '.mcap':
+        return path, None
+    stamp = (now or datetime.now()).strftime('%Y_%m_%d-%H_%M_%S')
+    folder = path / f'airloads_{stamp}'
+    return folder / f'{folder.name}_0.mcap', folder
+
+
+class BagWriter:
+    """A rosbag2-format MCAP file written by a background thread.
+
+    Parameters
+    ----------
+    path : str or Path
+        A ``.mcap`` file, or a folder to create a new bag folder in.
+    topics : dict
+        topic name -> (message class, QoSProfile, converter or None); the
+        converter turns what ``put`` receives into the message.
+    queue_size : int
+        Messages that may wait; beyond, ``put`` drops and counts.
+    flush_period : float
+        Longest time between finished chunks [s].
+    """
+
+    def __init__(self, path, topics, queue_size=20000, flush_period=1.0,
+                 compression=CompressionType.ZSTD, chunk_size=1 << 20):
+        self.file_path, self.folder = bag_paths(path)
+        self.topics = topics
+        self.flush_period = flush_period
+        self.dropped = 0
+        self.written = 0
+        self.error = None
+        self._queue = queue.Queue(maxsize=queue_size)
+        self._counts = {name: 0 for name in topics}
+        self._times = [None, None]
+        self._thread = None
+        self._compression = compression
+        self._chunk_size = chunk_size
+
+    def open(self):
+        """Create the file and start the writer thread; return an error text or None."""
+        try:
+            if self.folder is not None:
+                self.folder.mkdir(parents=True)
+            else:
+                self.file_path.parent.mkdir(parents=True, exist_ok=True)
+            self._stream = open(self.file_path, 'wb')
+            self._writer = Writer(self._stream, chunk_size=self._chunk_size,
+                                  compression=self._compression)
+            self._writer.start(profile='ros2', library='airfoil_ros')
+            self._channels = {}
+            for name, (cls, qos, _) in self.topics.items():
+                type_name = type_name_of(cls)
+                schema = self._writer.register_schema(
+                    type_name, 'ros2msg', message_definition(type_name).encode())
+                self._channels[name] = self._writer.register_channel(
+                    name, 'cdr', schema, metadata={
+                        'offered_qos_profiles': yaml.safe_dump(qos_profiles([qos]),
+                                                               sort_keys=False),
+                        'topic_type_hash': type_hash(type_name)})
+        except (OSError, BagError) as error:
+            self.error = f'cannot write {self.file_path}: {error}'
+            return self.error
+        self._thread = threading.Thread(target=self._run, daemon=True, name='mcap_writer')
+        self._thread.start()
+        return None
+
+    def put(self, topic, log_time_ns, payload):
+        """Queue one message for ``topic`` (never blocks; counts a drop when full)."""
+        if self.error is not None:
+            return
+        try:
+            self._queue.put_nowait((topic, log_time_ns, payload))
+        except queue.Full:
+            self.dropped += 1
+
+    def put_metadata(self, name, data):
+        """Queue a metadata record (string keys and values), in order with messages."""
+        self.put(None, name, data)
+
+    def status(self):
+        """One line for diagnostics."""
+        if self.error is not None:
+            return f'failed: {self.error}'
+        return (f'{self.file_path} ({self.written} written, {self.dropped} dropped, '
+                f'{self._queue.qsize()} queued)')
+
+    def failed(self):
+        """Whether writing failed (the caller keeps running without a log)."""
+        return self.error is not None
+
+    def _run(self):
+        next_flush = time.monotonic() + self.flush_period
+        while True:
+            try:
+                item = self._queue.get(timeout=min(self.flush_period, 0.1))
+            except queue.Empty:
+                item = None
+            if item is _STOP:
+                break
+            try:
+                if item is not None:
+                    self._write(*item)
+                if time.monotonic() >= next_flush:
+                    self._writer.flush()
+                    next_flush = time.monotonic() + self.flush_period
+            except (OSError, ValueError) as error:
+                self.error = f'writing {self.file_path} failed: {error}'
+                break
+        self._finish()
+
+    def _write(self, topic, log_time_ns, payload):
+        if topic is None:
+            self._writer.add_metadata(log_time_ns, payload)
+            return
+        converter = self.topics[topic][2]
+        message = converter(payload) if converter is not None else payload
+        self._writer.add_message(self._channels[topic], log_time_ns, serialize_message(message),
+                                 log_time_ns)
+        self._counts[topic] += 1
+        self.written += 1
+        first, last = self._times
+        self._times = [log_time_ns if first is None else min(first, log_time_ns),
+                       log_time_ns if last is None else max(last, log_time_ns)]
+
+    def _bag_metadata(self):
+        first, last = self._times
+        start, duration = (first or 0), (last - first if first is not None else 0)
+        name = self.file_path.name
+        return {
+            'version': 9, 'storage_identifier': 'mcap',
+            'duration': {'nanoseconds': duration},
+            'starting_time': {'nanoseconds_since_epoch': start},
+            'message_count': self.written,
+            'topics_with_message_count': [{
+                'topic_metadata': {
+                    'name': topic, 'type': type_name_of(cls), 'serialization_format': 'cdr',
+                    'offered_qos_profiles': qos_profiles([qos]),
+                    'type_description_hash': type_hash(type_name_of(cls))},
+                'message_count': self._counts[topic]}
+                for topic, (cls, qos, _) in self.topics.items()],
+            'compression_format': '', 'compression_mode': '',
+            'relative_file_paths': [name],
+            'files': [{'path': name, 'starting_time': {'nanoseconds_since_epoch': start},
+                       'duration': {'nanoseconds': duration},
+                       'message_count': self.written}],
+            'custom_data': {}, 'ros_distro': ROS_DISTRO,
+        }
+
+    def _finish(self):
+        try:
+            metadata = self._bag_metadata()
+            self._writer.add_metadata('rosbag2', {
+                'serialized_metadata': yaml.safe_dump(metadata, sort_keys=False)})
+            self._writer.finish()
+            self._stream.close()
+            if self.folder is not None:
+                with open(self.folder / 'metadata.yaml', 'w') as stream:
+                    yaml.safe_dump({'rosbag2_bagfile_information': metadata}, stream,
+                                   sort_keys=False)
+        except (OSError, ValueError) as error:
+            self.error = self.error or f'finishing {self.file_path} failed: {error}'
+
+    def close(self, timeout=10.0):
+        """Write what is queued, the summary and the metadata; wait for the thread."""
+        if self._thread is None:
+            return
+        while True:
+            try:
+                self._queue.put(_STOP, timeout=0.1)
+                break
+            except queue.Full:
+                if not self._thread.is_alive():
+                    break
+        self._thread.join(timeout)
+        self._thread = None
+
+
+def mcap_files(path):
+    """The MCAP files of a bag: the file itself, or those of a bag folder."""
+    path = Path(path)
+    if path.is_dir():
+        metadata = path / 'metadata.yaml'
+        if metadata.exists():
+            info = yaml.safe_load(metadata.read_text())['rosbag2_bagfile_information']
+            return [path / name for name in info['relative_file_paths']]
+        files = sorted(path.glob('*.mcap'))
+        if not files:
+            raise BagError(f'{path} holds no .mcap file')
+        return files
+    if not path.exists():
+        raise BagError(f'{path} does not exist')
+    return [path]
+
+
+def read_messages(path, topics=None):
+    """Yield (topic, log_time_ns, message) from a bag, in log-time order per file.
+
+    Reads a file without a summary (after a crash) up to its last whole chunk.
+    """
+    classes = {}
+    for schema, channel, message in iter_raw(path, topics):
+        cls = classes.get(schema.name)
+        if cls is None:
+            cls = classes[schema.name] = message_class(schema.name)
+        yield channel.topic, message.log_time, deserialize_message(message.data, cls)
+
+
+def iter_raw(path, topics=None):
+    """Yield the mcap (schema, channel, message) records of a bag.
+
+    A finished file is read through its index in log-time order; one without a
+    summary (the writer was killed) is read front to back up to the last whole
+    record, in file order.
+    """
+    for file_path in mcap_files(path):
+        with open(file_path, 'rb') as stream:
+            try:
+                summary = make_reader(stream).get_summary()
+            except (McapError, EOFError, ValueError):
+                summary = None
+            stream.seek(0)
+            if summary is not None:
+                yield from make_reader(stream).iter_messages(topics=topics)
+                continue
+            try:
+                yield from NonSeekingReader(stream).iter_messages(topics=topics)
+            except (McapError, EOFError, ValueError):
+                pass                    # truncated after the last whole record
+
+
+def read_metadata(path):
+    """All metadata records of a bag, in file order: a list of (name, dict)."""
+    records = []
+    for file_path in mcap_files(path):
+        with open(file_path, 'rb') as stream:
+            try:
+                for record in StreamReader(stream).records:
+                    if isinstance(record, Metadata):
+                        records.append((record.name, dict(record.metadata)))
+            except (McapError, EOFError, ValueError):
+                pass                    # truncated after the last whole record
+    return records
+
+
+def read_summary(path):
+    """Per-topic counts and first/last log times [ns] of a bag, from its messages."""
+    topics = {}
+    for schema, channel, message in iter_raw(path):
+        entry = topics.setdefault(channel.topic, {
+            'type': schema.name, 'count': 0, 'first': message.log_time,
+            'last': message.log_time})
+        entry['count'] += 1
+        entry['first'] = min(entry['first'], message.log_time)
+        entry['last'] = max(entry['last'], message.log_time)
+    return topics
+
+
+def profile_from_yaml(text):
+    """Return the first QoSProfile of an ``offered_qos_profiles`` YAML text (version 9)."""
+    entry = yaml.safe_load(text)[0]
+    return QoSProfile(history=_policy(HistoryPolicy, entry['history']), depth=entry['depth'],
+                      reliability=_policy(ReliabilityPolicy, entry['reliability']),
+                      durability=_policy(DurabilityPolicy, entry['durability']))
+
+
+def _policy(kind, name):
+    return kind[name.upper()]
