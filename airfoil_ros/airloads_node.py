@@ -9,15 +9,14 @@ the tick to the MCAP logger. Topics (``std_msgs/Float64``, SI units): in
 combined ``airloads`` (``sensor_msgs/JointState``, see ``AIRLOADS_FIELDS``).
 """
 
-import json
 import math
 import sys
 import threading
 import time
 
-from airfoil_ros import __version__
 from airfoil_ros.bag import BagWriter
 from airfoil_ros.model import Model, ModelInputError, nondimensional_pitch_rate
+from airfoil_ros.record import AIRLOADS_FIELDS, airloads_message, log_topics, run_metadata
 from airfoil_ros.parameters import node_config, ParameterError, PARAMETERS
 from airfoil_ros.timing import (
     Histogram, set_fifo_priority, set_timer_slack, TickSchedule,
@@ -36,9 +35,6 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
 from std_srvs.srv import Trigger
 
-# The combined message: JointState.name holds these labels, JointState.position
-# the values (SI units), header.stamp the tick time, header.frame_id 'airfoil'.
-AIRLOADS_FIELDS = ('alpha', 'q', 'mach', 'cn', 'cm', 'cc', 'cd')
 INPUTS = ('alpha', 'q', 'mach')
 LOADS = ('cn', 'cm', 'cc', 'cd')
 
@@ -138,10 +134,8 @@ class AirloadsNode(Node):
         path = self.get_parameter('mcap_path').value
         if not path:
             return
-        topics = {subscription.topic_name: (Float64, qos, lambda value: Float64(data=value))
-                  for subscription in self._subscriptions_by_input.values()}
-        topics[self._airloads_pub.topic_name] = (JointState, qos,
-                                                 lambda item: airloads_message(*item))
+        topics = log_topics([s.topic_name for s in self._subscriptions_by_input.values()],
+                            self._airloads_pub.topic_name, qos)
         topics[self._diagnostics_pub.topic_name] = (DiagnosticArray, QoSProfile(depth=10),
                                                     None)
         self._log = BagWriter(path, topics, self.get_parameter('log_queue').value,
@@ -157,12 +151,9 @@ class AirloadsNode(Node):
 
     def _log_configuration(self, tick_ns):
         """Record what a replay needs: model parameters, rate, initial condition."""
-        self._log.put_metadata('airfoil_ros', {
-            'package_version': __version__, 'from_tick_ns': str(tick_ns or 0),
-            'rate_hz': repr(self.config.rate_hz), 'initial': self.config.initial,
-            'q_source': self.config.q_source,
-            'airfoil_params': json.dumps(self.config.airfoil.to_dict()),
-            'node_parameters': json.dumps(self._parameter_values())})
+        self._log.put_metadata('airfoil_ros', run_metadata(
+            self.config.airfoil, self.config.rate_hz, self.config.initial,
+            self.config.q_source, self._parameter_values(), tick_ns or 0))
 
     def _input_callback(self, name):
         latch = self._latches[name]
@@ -459,14 +450,6 @@ class AirloadsNode(Node):
         else:                              # after SIGINT/SIGTERM /rosout is gone
             print(f'[INFO] [{self.get_name()}]: {text}', file=sys.stderr)
         return super().destroy_node()
-
-
-def airloads_message(tick_ns, values):
-    """Build the combined message: JointState with AIRLOADS_FIELDS as names."""
-    message = JointState(name=list(AIRLOADS_FIELDS), position=list(values))
-    message.header.frame_id = 'airfoil'
-    message.header.stamp.sec, message.header.stamp.nanosec = divmod(tick_ns, 1_000_000_000)
-    return message
 
 
 def build_qos(kind, depth=10):

@@ -29,6 +29,7 @@ import os
 from pathlib import Path
 import queue
 import re
+import struct
 import sys
 import threading
 import time
@@ -50,6 +51,7 @@ _PRIMITIVES = {'bool', 'byte', 'char', 'float32', 'float64', 'int8', 'uint8', 'i
                'uint16', 'int32', 'uint32', 'int64', 'uint64', 'string'}
 _TYPE_NAME = re.compile(r'^([a-zA-Z0-9_]+)/(?:msg/)?([a-zA-Z0-9_]+)$')
 _STOP = object()
+_STAMP = struct.Struct('<iI')              # builtin_interfaces/Time, little-endian CDR
 
 
 class BagError(ValueError):
@@ -121,8 +123,6 @@ def message_class(type_name):
     return getattr(importlib.import_module(f'{package}.msg'), name)
 
 
-
-
 def _duration(value):
     sec, nsec = divmod(value.nanoseconds, 1_000_000_000)
     return {'sec': sec, 'nsec': nsec}
@@ -151,6 +151,54 @@ def bag_paths(path, now=None):
     return folder / f'{folder.name}_0.mcap', folder
 
 
+class TemplateSerializer:
+    """CDR bytes of a fixed-size message in which only float64 values (and the stamp) change.
+
+    The template is serialized once with ``rclpy.serialization``; each call
+    writes the new values (and ``header.stamp``, when the message starts with a
+    std_msgs/Header) into a copy at offsets found by serializing probe values.
+    A round trip through ``deserialize_message`` checks the layout on creation.
+
+    Parameters
+    ----------
+    template : message
+        Message with every field that does not change already set.
+    assign : callable
+        ``assign(message, values)`` puts ``count`` floats into the message.
+    count : int
+        Number of float64 values.
+    stamped : bool
+        Whether the message begins with a std_msgs/Header whose stamp changes.
+    """
+
+    def __init__(self, template, assign, count, stamped=False):
+        self._format = struct.Struct(f'<{count}d')
+        probe = [1000.0 + 0.1234567890123 * (i + 1) for i in range(count)]
+        assign(template, probe)
+        raw = serialize_message(template)
+        packed = self._format.pack(*probe)
+        if raw[:4] != b'\x00\x01\x00\x00' or raw.count(packed) != 1:
+            raise BagError(f'{type(template).__name__}: layout not recognised for patching')
+        self._raw = bytearray(raw)
+        self._offset = raw.index(packed)
+        self._stamped = stamped
+        values = [-0.5 * (i + 1) for i in range(count)]
+        check = deserialize_message(self(values, 1_234_567_890_123), type(template))
+        assign(template, values)
+        if stamped:
+            template.header.stamp.sec, template.header.stamp.nanosec = 1234, 567_890_123
+        if check != template:
+            raise BagError(f'{type(template).__name__}: patched bytes do not round-trip')
+
+    def __call__(self, values, stamp_ns=None):
+        """Return the CDR bytes with ``values`` (and the stamp) written in."""
+        buffer = self._raw
+        self._format.pack_into(buffer, self._offset, *values)
+        if self._stamped and stamp_ns is not None:
+            _STAMP.pack_into(buffer, 4, *divmod(stamp_ns, 1_000_000_000))
+        return bytes(buffer)
+
+
 class BagWriter:
     """A rosbag2-format MCAP file written by a background thread.
 
@@ -160,7 +208,7 @@ class BagWriter:
         A ``.mcap`` file, or a folder to create a new bag folder in.
     topics : dict
         topic name -> (message class, QoSProfile, converter or None); the
-        converter turns what ``put`` receives into the message.
+        converter turns what ``put`` receives into the message or its CDR bytes.
     queue_size : int
         Messages that may wait; beyond, ``put`` drops and counts.
     flush_period : float
@@ -176,13 +224,13 @@ class BagWriter:
         self.written = 0
         self.error = None
         self._queue = queue.Queue(maxsize=queue_size)
-        self._counts = {name: 0 for name in topics}
+        self._counts = dict.fromkeys(topics, 0)
         self._times = [None, None]
         self._thread = None
         self._compression = compression
         self._chunk_size = chunk_size
 
-    def open(self):
+    def open(self):  # noqa: A003 (opens the file, as io objects do)
         """Create the file and start the writer thread; return an error text or None."""
         try:
             if self.folder is not None:
@@ -260,8 +308,8 @@ class BagWriter:
             return
         converter = self.topics[topic][2]
         message = converter(payload) if converter is not None else payload
-        self._writer.add_message(self._channels[topic], log_time_ns, serialize_message(message),
-                                 log_time_ns)
+        data = message if isinstance(message, bytes) else serialize_message(message)
+        self._writer.add_message(self._channels[topic], log_time_ns, data, log_time_ns)
         self._counts[topic] += 1
         self.written += 1
         first, last = self._times
@@ -322,7 +370,7 @@ class BagWriter:
 
 
 def mcap_files(path):
-    """The MCAP files of a bag: the file itself, or those of a bag folder."""
+    """List the MCAP files of a bag: the file itself, or those of a bag folder."""
     path = Path(path)
     if path.is_dir():
         metadata = path / 'metadata.yaml'

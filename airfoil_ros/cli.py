@@ -75,7 +75,17 @@ def bench(args):
         extra = ['-p', f'realtime_priority:={args.realtime_priority}']
         for assignment in args.set or ():
             extra += ['-p', assignment]
-        run_node_benchmarks(args.rates, args.duration, args.variants, extra)
+        run_node_benchmarks(args.rates, args.duration, args.variants, extra,
+                            log_compare=args.log_compare)
+        return 0
+    if args.log:
+        from airfoil_ros.node_bench import logger_throughput, replay_speed
+        rate, size = logger_throughput()
+        print(f'MCAP logger (BagWriter, zstd chunks): {rate:,.0f} messages/s sustained, '
+              f'{size / 200_000:.1f} bytes a message on disk')
+        samples, error = replay_speed()
+        print(f'replay (read bag + simulate + compare): {samples:,.0f} samples/s, '
+              f'max error {error:.1e}')
         return 0
     from airfoil_ros.bench import run_model_benchmarks
     run_model_benchmarks(repeats=args.repeats)
@@ -147,6 +157,25 @@ def play(args):
     return 0
 
 
+def validate(args):
+    """Run the paper's cases, write each as a bag and a plot, print pass/fail."""
+    from pathlib import Path
+    from airfoil_ros.cases import all_cases, plot_case, write_case_bag
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    failures = 0
+    for case in all_cases():
+        bag = write_case_bag(out / f'{case.name}.mcap', case)
+        plot_case(out / f'{case.name}.png', case)
+        print(f"{'PASS' if case.passed else 'FAIL'}  {case.title}  ({bag.name})")
+        for check in case.checks:
+            print(f"      {'ok ' if check.passed else 'BAD'} {check.description}: "
+                  f'{check.value:.6g} {check.criterion}')
+        failures += not case.passed
+    print(f'{failures} of the cases failed' if failures else 'all cases passed')
+    return 1 if failures else 0
+
+
 def build_parser():
     """Build the ``airfoil-ros`` argument parser."""
     parser = argparse.ArgumentParser(prog='airfoil-ros', description=__doc__)
@@ -190,6 +219,10 @@ def build_parser():
                      help='also publish /clock at every recorded tick time')
     sub.set_defaults(run=play)
 
+    sub = commands.add_parser('validate', help="run the paper's cases: bags, plots, checks")
+    sub.add_argument('--out', default='validation', help='folder for the bags and plots')
+    sub.set_defaults(run=validate)
+
     sub = commands.add_parser('bench', help='model speed and memory figures')
     sub.add_argument('--repeats', type=int, default=5, help='runs per figure')
     sub.add_argument('--node', action='store_true',
@@ -201,6 +234,10 @@ def build_parser():
                      choices=('thread+events', 'thread+single', 'timer+events',
                               'timer+single'),
                      help='--node: tick source + executor designs to compare')
+    sub.add_argument('--log-compare', action='store_true',
+                     help='--node: run every case with MCAP logging off, then on')
+    sub.add_argument('--log', action='store_true',
+                     help='MCAP logger throughput and replay speed instead of the model')
     sub.add_argument('--set', action='append', metavar='NAME:=VALUE',
                      help='--node: another airloads_node parameter (repeatable)')
     sub.add_argument('--realtime-priority', type=int, default=0,

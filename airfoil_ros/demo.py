@@ -15,7 +15,7 @@ import subprocess
 import sys
 import time
 
-from airfoil_ros.airloads_node import AIRLOADS_FIELDS
+from airfoil_ros.record import AIRLOADS_FIELDS
 from airfoil_ros.node_bench import executable
 from diagnostic_msgs.msg import DiagnosticArray
 import rclpy

@@ -15,6 +15,7 @@ import shutil
 import signal
 import subprocess
 import sys
+import tempfile
 import time
 
 from airfoil_ros.timing import process_cpu_seconds, process_rss_bytes
@@ -133,8 +134,46 @@ HEADER = (f"  {'case':22s} {'rate Hz':>9s} {'missed':>7s} {'events':>6s} {'misse
           f"{'RSS0':>6s} {'RSS1':>6s}\n  (lateness and latency in us, RSS in MiB)")
 
 
-def run_node_benchmarks(rates, duration_s, variants, extra_args=(), print_line=print):
-    """Print the node's real-time figures for each rate and executor variant."""
+def logger_throughput(messages=200_000):
+    """Messages per second BagWriter sustains (airloads-like mix), and the file size."""
+    from airfoil_ros.bag import BagWriter
+    from airfoil_ros.record import log_topics
+    from rclpy.qos import QoSProfile
+    topics = log_topics(['/alpha'], '/airloads', QoSProfile(depth=10))
+    with tempfile.TemporaryDirectory() as folder:
+        writer = BagWriter(os.path.join(folder, 'throughput.mcap'), topics,
+                           queue_size=messages + 10)
+        writer.open()
+        start = time.perf_counter()
+        values = (0.1, 0.0, 0.4, 0.7, -0.01, 0.07, 0.01)
+        for i in range(messages // 2):
+            writer.put('/alpha', i * 1_000_000, 0.1)
+            writer.put('/airloads', i * 1_000_000 + 1, (i * 1_000_000 + 1, values))
+        writer.close(timeout=600)
+        elapsed = time.perf_counter() - start
+        size = os.path.getsize(writer.file_path)
+    return messages / elapsed, size
+
+
+def replay_speed(duration_s=20.0):
+    """Samples per second of ``replay.compare`` on a bag of a simulated 1 kHz run."""
+    from airfoil_ros import cases
+    from airfoil_ros.replay import compare
+    with tempfile.TemporaryDirectory() as folder:
+        path = os.path.join(folder, 'replay_speed.mcap')
+        cases.write_case_bag(path, cases.rotor_case(duration_s))
+        start = time.perf_counter()
+        recording, _, errors = compare(path)
+        elapsed = time.perf_counter() - start
+    return len(recording.stamps_ns) / elapsed, max(error for error, _ in errors.values())
+
+
+def run_node_benchmarks(rates, duration_s, variants, extra_args=(), print_line=print,
+                        log_compare=False):
+    """Print the node's real-time figures for each rate and executor variant.
+
+    With ``log_compare`` every case runs twice in a row, MCAP logging off then on.
+    """
     print_line(f'airloads_node real-time benchmark: {duration_s:g} s a case, inputs from '
                'motion_node at 1 kHz in another process')
     print_line(HEADER)
@@ -146,5 +185,10 @@ def run_node_benchmarks(rates, duration_s, variants, extra_args=(), print_line=p
                    f"{floor['p50']:7.0f} {floor['p99']:7.0f} {floor['max']:8.0f}"
                    "   (no ROS: the machine's floor)")
         for variant in variants:
-            values = run_node(rate, duration_s, [*VARIANTS[variant], *extra_args])
-            print_line(_row(f'{variant} {rate:g} Hz', values))
+            for logging in ((False, True) if log_compare else (False,)):
+                with tempfile.TemporaryDirectory() as folder:
+                    log_args = ['-p', f'mcap_path:={folder}/run.mcap'] if logging else []
+                    values = run_node(rate, duration_s,
+                                      [*VARIANTS[variant], *extra_args, *log_args])
+                label = f"{variant} {rate:g} Hz{' log' if logging else ''}"
+                print_line(_row(label, values))

@@ -4,7 +4,8 @@
 
 import time
 
-from airfoil_ros.airloads_node import AIRLOADS_FIELDS, AirloadsNode, build_qos
+from airfoil_ros.airloads_node import AirloadsNode, build_qos
+from airfoil_ros.record import AIRLOADS_FIELDS
 from diagnostic_msgs.msg import DiagnosticArray
 import rclpy
 from rclpy.executors import SingleThreadedExecutor

@@ -10,7 +10,7 @@ import subprocess
 import sys
 import time
 
-from airfoil_ros.airloads_node import AIRLOADS_FIELDS
+from airfoil_ros.record import AIRLOADS_FIELDS
 from airfoil_ros.model import AirfoilParams, simulate
 import numpy as np
 import pytest

@@ -1,0 +1,49 @@
+# Copyright 2026 airfoil_ros developers
+# SPDX-License-Identifier: Apache-2.0
+"""The run record: the combined per-tick message and what a log holds to be replayed.
+
+Shared by the node (live logging), ``cases`` (bags written offline) and ``replay``.
+"""
+
+import json
+
+from airfoil_ros import __version__
+from airfoil_ros.bag import TemplateSerializer
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64
+
+# The combined message: JointState.name holds these labels, JointState.position
+# the values (SI units), header.stamp the tick time, header.frame_id 'airfoil'.
+AIRLOADS_FIELDS = ('alpha', 'q', 'mach', 'cn', 'cm', 'cc', 'cd')
+
+
+def airloads_message(tick_ns, values):
+    """Build the combined message: JointState with AIRLOADS_FIELDS as names."""
+    message = JointState(name=list(AIRLOADS_FIELDS), position=list(values))
+    message.header.frame_id = 'airfoil'
+    message.header.stamp.sec, message.header.stamp.nanosec = divmod(tick_ns, 1_000_000_000)
+    return message
+
+
+def log_topics(input_topics, airloads_topic, qos):
+    """BagWriter topics for the inputs and the combined message, with fast CDR encoders.
+
+    Fixed-size messages are patched into pre-serialized CDR, so the writer
+    thread spends about a microsecond a message instead of twelve.
+    """
+    scalar = TemplateSerializer(Float64(), lambda m, v: setattr(m, 'data', v[0]), 1)
+    loads = TemplateSerializer(airloads_message(0, ()), lambda m, v: setattr(
+        m, 'position', list(v)), len(AIRLOADS_FIELDS), stamped=True)
+    topics = {topic: (Float64, qos, lambda value: scalar((value,))) for topic in input_topics}
+    topics[airloads_topic] = (JointState, qos, lambda item: loads(item[1], item[0]))
+    return topics
+
+
+def run_metadata(airfoil, rate_hz, initial, q_source, node_parameters, from_tick_ns=0):
+    """The ``airfoil_ros`` metadata record: everything a replay needs."""
+    return {
+        'package_version': __version__, 'from_tick_ns': str(from_tick_ns),
+        'rate_hz': repr(float(rate_hz)), 'initial': initial, 'q_source': q_source,
+        'airfoil_params': json.dumps(airfoil.to_dict()),
+        'node_parameters': json.dumps(node_parameters),
+    }
