@@ -16,8 +16,8 @@ import time
 
 from airfoil_ros.bag import BagWriter
 from airfoil_ros.model import Model, ModelInputError, nondimensional_pitch_rate
-from airfoil_ros.record import AIRLOADS_FIELDS, airloads_message, log_topics, run_metadata
 from airfoil_ros.parameters import node_config, ParameterError, PARAMETERS
+from airfoil_ros.record import airloads_message, log_topics, run_metadata
 from airfoil_ros.timing import (
     Histogram, set_fifo_priority, set_timer_slack, TickSchedule,
 )

@@ -151,6 +151,29 @@ def bag_paths(path, now=None):
     return folder / f'{folder.name}_0.mcap', folder
 
 
+def canonical_cdr(message):
+    """CDR bytes of ``message`` without the trailing bytes rclpy may append.
+
+    ``rclpy.serialization.serialize_message`` returns, for some types (e.g.
+    JointState with empty trailing sequences), 8 bytes past the end of the CDR
+    data; strict readers (rosbags) reject those. The shortest prefix that
+    deserializes to the same message is the message.
+    """
+    raw = serialize_message(message)
+    cls = type(message)
+    length = len(raw)
+    while length > 4 and _round_trips(raw[:length - 1], cls, message):
+        length -= 1
+    return raw[:length]
+
+
+def _round_trips(raw, cls, message):
+    try:
+        return deserialize_message(raw, cls) == message
+    except Exception:                   # noqa: B902 (any failure means: not this length)
+        return False
+
+
 class TemplateSerializer:
     """CDR bytes of a fixed-size message in which only float64 values (and the stamp) change.
 
@@ -175,12 +198,18 @@ class TemplateSerializer:
         self._format = struct.Struct(f'<{count}d')
         probe = [1000.0 + 0.1234567890123 * (i + 1) for i in range(count)]
         assign(template, probe)
-        raw = serialize_message(template)
+        raw = bytearray(canonical_cdr(template))
         packed = self._format.pack(*probe)
         if raw[:4] != b'\x00\x01\x00\x00' or raw.count(packed) != 1:
             raise BagError(f'{type(template).__name__}: layout not recognised for patching')
-        self._raw = bytearray(raw)
         self._offset = raw.index(packed)
+        # Zero the alignment padding (uninitialised memory) so files are reproducible.
+        for i in range(4, len(raw)):
+            if raw[i] and not self._offset <= i < self._offset + len(packed):
+                kept, raw[i] = raw[i], 0
+                if not _round_trips(bytes(raw), type(template), template):
+                    raw[i] = kept
+        self._raw = raw
         self._stamped = stamped
         values = [-0.5 * (i + 1) for i in range(count)]
         check = deserialize_message(self(values, 1_234_567_890_123), type(template))
@@ -308,7 +337,7 @@ class BagWriter:
             return
         converter = self.topics[topic][2]
         message = converter(payload) if converter is not None else payload
-        data = message if isinstance(message, bytes) else serialize_message(message)
+        data = message if isinstance(message, bytes) else canonical_cdr(message)
         self._writer.add_message(self._channels[topic], log_time_ns, data, log_time_ns)
         self._counts[topic] += 1
         self.written += 1
@@ -399,25 +428,32 @@ def read_messages(path, topics=None):
         yield channel.topic, message.log_time, deserialize_message(message.data, cls)
 
 
-def iter_raw(path, topics=None):
+def file_summary(file_path):
+    """Return the summary of one MCAP file, or None when it has none (its writer was killed)."""
+    with open(file_path, 'rb') as stream:
+        try:
+            return make_reader(stream).get_summary()
+        except (McapError, EOFError, ValueError):
+            return None
+
+
+def iter_raw(path, topics=None, file_order=False):
     """Yield the mcap (schema, channel, message) records of a bag.
 
-    A finished file is read through its index in log-time order; one without a
-    summary (the writer was killed) is read front to back up to the last whole
-    record, in file order.
+    A finished file is read through its index in log-time order (in write order
+    with ``file_order``); one without a summary (the writer was killed) is read
+    front to back up to the last whole record, in write order.
     """
     for file_path in mcap_files(path):
+        summary = file_summary(file_path)
         with open(file_path, 'rb') as stream:
-            try:
-                summary = make_reader(stream).get_summary()
-            except (McapError, EOFError, ValueError):
-                summary = None
-            stream.seek(0)
             if summary is not None:
-                yield from make_reader(stream).iter_messages(topics=topics)
+                yield from make_reader(stream).iter_messages(topics=topics,
+                                                             log_time_order=not file_order)
                 continue
             try:
-                yield from NonSeekingReader(stream).iter_messages(topics=topics)
+                yield from NonSeekingReader(stream).iter_messages(topics=topics,
+                                                                  log_time_order=False)
             except (McapError, EOFError, ValueError):
                 pass                    # truncated after the last whole record
 

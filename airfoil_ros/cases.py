@@ -238,7 +238,7 @@ def fig10_fast_ramp():
 
 
 def rotor_case(duration_s=1.0):
-    """A rotor section at 5 rev/s: M = 0.5 +- 0.2, alpha 4 -+ 3 deg (for benchmarks)."""
+    """Build a rotor section at 5 rev/s: M = 0.5 +- 0.2, alpha 4 -+ 3 deg (for benchmarks)."""
     motion = RotorSection(0.5, 0.2, math.radians(4.0), math.radians(3.0), math.pi, 5.0,
                           CHORD, SPEED_OF_SOUND)
     t = _times(duration_s)

@@ -15,8 +15,8 @@ import subprocess
 import sys
 import time
 
-from airfoil_ros.record import AIRLOADS_FIELDS
 from airfoil_ros.node_bench import executable
+from airfoil_ros.record import AIRLOADS_FIELDS
 from diagnostic_msgs.msg import DiagnosticArray
 import rclpy
 from rclpy.executors import SingleThreadedExecutor

@@ -156,7 +156,7 @@ def logger_throughput(messages=200_000):
 
 
 def replay_speed(duration_s=20.0):
-    """Samples per second of ``replay.compare`` on a bag of a simulated 1 kHz run."""
+    """Measure samples per second of ``replay.compare`` on a bag of a simulated 1 kHz run."""
     from airfoil_ros import cases
     from airfoil_ros.replay import compare
     with tempfile.TemporaryDirectory() as folder:

@@ -18,20 +18,24 @@ from rclpy.qos import QoSProfile
 from rosgraph_msgs.msg import Clock
 
 INPUT_TOPICS = ('/alpha', '/q', '/mach')
+TICK_PAUSE_S = 0.005
 
 
 def _events(path, clock):
     """(log time ns, topic, raw bytes, schema name, qos yaml) in log-time order."""
     topics = list(INPUT_TOPICS) + (['/airloads'] if clock else [])
     events = []
-    for schema, channel, message in iter_raw(path, topics=topics):
+    # Write order breaks ties of equal log times (sim time: an input received at
+    # the instant of the tick it follows).
+    for schema, channel, message in iter_raw(path, topics=topics, file_order=True):
         qos = channel.metadata.get('offered_qos_profiles', '')
         events.append((message.log_time, channel.topic, message.data, schema.name, qos))
     events.sort(key=lambda event: event[0])
     return events
 
 
-def play(path, rate=1.0, clock=False, domain_id=None, print_line=print):
+def play(path, rate=1.0, clock=False, domain_id=None, print_line=print,
+         discovery_timeout=10.0):
     """Publish the bag's inputs (and /clock) in real time scaled by ``rate``."""
     if not rate > 0:
         raise ValueError(f'rate = {rate} must be > 0')
@@ -50,19 +54,30 @@ def play(path, rate=1.0, clock=False, domain_id=None, print_line=print):
                 profile = profile_from_yaml(qos) if qos else QoSProfile(depth=10)
                 publishers[topic] = node.create_publisher(message_class(type_name), topic,
                                                           profile)
-    time.sleep(1.0)                                    # let subscribers discover us
+    # Reliable delivery starts only once a subscriber has matched: wait for one on
+    # every topic (up to discovery_timeout), as a first sample lost changes a run.
+    deadline = time.monotonic() + discovery_timeout
+    while time.monotonic() < deadline and not all(
+            publisher.get_subscription_count() for publisher in publishers.values()):
+        time.sleep(0.05)
+    time.sleep(0.2)
     print_line(f'playing {len(events)} messages from {path} at rate {rate:g}')
     first = events[0][0]
     start = time.monotonic()
     published = 0
     try:
-        for stamp, topic, data, _, _ in events:
+        for index, (stamp, topic, data, _, _) in enumerate(events):
             delay = start + (stamp - first) * 1e-9 / rate - time.monotonic()
             if delay > 0:
                 time.sleep(delay)
             if topic == '/airloads':
                 publishers[topic].publish(Clock(clock=rclpy.time.Time(
                     nanoseconds=stamp).to_msg()))
+                if index + 1 < len(events) and events[index + 1][0] == stamp:
+                    # Under sim time an input can be logged at the very instant of the
+                    # tick before it: let the node finish that tick first.
+                    time.sleep(TICK_PAUSE_S)
+                    start += TICK_PAUSE_S
             else:
                 publishers[topic].publish(data)        # CDR bytes, as recorded
             published += 1

@@ -26,7 +26,7 @@ def airloads_message(tick_ns, values):
 
 
 def log_topics(input_topics, airloads_topic, qos):
-    """BagWriter topics for the inputs and the combined message, with fast CDR encoders.
+    """Build the BagWriter topics for the inputs and the combined message, with fast CDR encoders.
 
     Fixed-size messages are patched into pre-serialized CDR, so the writer
     thread spends about a microsecond a message instead of twelve.
@@ -40,7 +40,7 @@ def log_topics(input_topics, airloads_topic, qos):
 
 
 def run_metadata(airfoil, rate_hz, initial, q_source, node_parameters, from_tick_ns=0):
-    """The ``airfoil_ros`` metadata record: everything a replay needs."""
+    """Build the ``airfoil_ros`` metadata record: everything a replay needs."""
     return {
         'package_version': __version__, 'from_tick_ns': str(from_tick_ns),
         'rate_hz': repr(float(rate_hz)), 'initial': initial, 'q_source': q_source,

@@ -10,8 +10,8 @@ import subprocess
 import sys
 import time
 
-from airfoil_ros.record import AIRLOADS_FIELDS
 from airfoil_ros.model import AirfoilParams, simulate
+from airfoil_ros.record import AIRLOADS_FIELDS
 import numpy as np
 import pytest
 import rclpy

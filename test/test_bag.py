@@ -1,0 +1,254 @@
+# Copyright 2026 airfoil_ros developers
+# SPDX-License-Identifier: Apache-2.0
+"""MCAP logging in rosbag2's format: round trips, crash safety, replay and play."""
+
+import math
+import os
+from pathlib import Path
+import signal
+import subprocess
+import sys
+import time
+
+from airfoil_ros.bag import (
+    canonical_cdr, file_summary, mcap_files, message_definition, read_messages,
+    read_metadata, TemplateSerializer,
+)
+from airfoil_ros.record import airloads_message
+from airfoil_ros.replay import compare, read_recording
+from mcap.reader import make_reader
+import numpy as np
+import pytest
+from rclpy.parameter import Parameter
+from rclpy.serialization import deserialize_message
+from rig import Rig
+from rosbags.highlevel import AnyReader
+from rosbags.typesys import get_typestore, Stores
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64
+import yaml
+
+BAGS = Path(__file__).resolve().parent.parent / 'bags'
+BIN = os.path.dirname(sys.executable)
+
+
+def _record(tmp_path, name='run', ticks=80, **overrides):
+    """Drive a node under sim time and log it; return the log's path and the outputs."""
+    path = tmp_path / f'{name}.mcap'
+    rig = Rig(mcap_path=str(path), **overrides)
+    outputs = []
+    try:
+        for k in range(ticks):
+            rig.send(alpha=0.04 * math.sin(0.2 * k), q=0.002 * math.cos(0.2 * k),
+                     mach=0.45 + 0.05 * math.sin(0.05 * k))
+            outputs.append(rig.tick())
+        rig.latest_diagnostics()
+    finally:
+        rig.close()
+    return path, outputs
+
+
+def test_node_log_round_trips_through_two_readers(tmp_path):
+    path, outputs = _record(tmp_path)
+    ours = [(topic, stamp, message) for topic, stamp, message in read_messages(path)]
+    airloads = [m for topic, _, m in ours if topic == '/airloads']
+    # (the diagnostics jump at the end adds one multi-period tick)
+    assert [list(m.position) for m in airloads[:len(outputs)]] == [
+        list(o.values()) for o in outputs]
+    with AnyReader([path]) as reader:
+        theirs = [(c.topic, t, reader.deserialize(raw, c.msgtype))
+                  for c, t, raw in reader.messages()]
+        types = {c.topic: c.msgtype for c in reader.connections}
+    assert types == {'/alpha': 'std_msgs/msg/Float64', '/q': 'std_msgs/msg/Float64',
+                     '/mach': 'std_msgs/msg/Float64', '/airloads': 'sensor_msgs/msg/JointState',
+                     '/diagnostics': 'diagnostic_msgs/msg/DiagnosticArray'}
+    assert sorted((t, s) for t, s, _ in ours) == sorted((t, s) for t, s, _ in theirs)
+    rosbags_airloads = [m for topic, _, m in sorted(theirs, key=lambda x: x[1])
+                        if topic == '/airloads']
+    for mine, other in zip(airloads, rosbags_airloads):
+        np.testing.assert_array_equal(mine.position, other.position)
+        assert (mine.header.stamp.sec, mine.header.stamp.nanosec) == (
+            other.header.stamp.sec, other.header.stamp.nanosec)
+
+
+def test_file_follows_rosbag2_mcap_conventions(tmp_path):
+    path, _ = _record(tmp_path, ticks=10)
+    with open(path, 'rb') as stream:
+        reader = make_reader(stream)
+        header = reader.get_header()
+        summary = reader.get_summary()
+        metadata = {record.name: record.metadata for record in reader.iter_metadata()}
+    assert header.profile == 'ros2'
+    assert summary.statistics.message_count == sum(summary.statistics.channel_message_counts
+                                                   .values()) > 0
+    assert summary.chunk_indexes and all(c.compression == 'zstd'
+                                         for c in summary.chunk_indexes)
+    for schema in summary.schemas.values():
+        assert schema.encoding == 'ros2msg'
+        assert schema.data.decode() == message_definition(schema.name)
+    joint = next(s for s in summary.schemas.values() if s.name == 'sensor_msgs/msg/JointState')
+    assert ('\n' + '=' * 80 + '\nMSG: std_msgs/Header\n') in joint.data.decode()
+    assert '\nMSG: builtin_interfaces/Time\n' in joint.data.decode()
+    for channel in summary.channels.values():
+        assert channel.message_encoding == 'cdr'
+        qos = yaml.safe_load(channel.metadata['offered_qos_profiles'])
+        assert qos[0]['reliability'] in ('reliable', 'best_effort') and 'deadline' in qos[0]
+        assert channel.metadata['topic_type_hash'].startswith('RIHS01_')
+    bag = yaml.safe_load(metadata['rosbag2']['serialized_metadata'])
+    assert bag['version'] == 9 and bag['storage_identifier'] == 'mcap'
+    counts = {t['topic_metadata']['name']: t['message_count']
+              for t in bag['topics_with_message_count']}
+    by_channel = {summary.channels[i].topic: n
+                  for i, n in summary.statistics.channel_message_counts.items()}
+    assert counts == by_channel
+    assert bag['message_count'] == summary.statistics.message_count
+    assert 'airfoil_ros' in metadata and 'airfoil_params' in metadata['airfoil_ros']
+
+
+def test_folder_mode_writes_metadata_yaml_like_ros2_bag_record(tmp_path):
+    rig = Rig(mcap_path=str(tmp_path))
+    try:
+        rig.send(alpha=0.01, q=0.0, mach=0.4)
+        for _ in range(5):
+            rig.tick()
+    finally:
+        rig.close()
+    folder, = [p for p in tmp_path.iterdir() if p.is_dir()]
+    info = yaml.safe_load((folder / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
+    assert info['relative_file_paths'] == [f'{folder.name}_0.mcap']
+    assert (folder / info['relative_file_paths'][0]).exists()
+    assert mcap_files(folder) == [folder / f'{folder.name}_0.mcap']
+    counts = {t['topic_metadata']['name']: t['message_count']
+              for t in info['topics_with_message_count']}
+    assert counts['/airloads'] == 5
+    with AnyReader([folder]) as reader:                  # rosbags reads the bag folder
+        assert sum(1 for c, _, _ in reader.messages() if c.topic == '/airloads') == 5
+
+
+def test_replay_of_a_fresh_recording_is_exact(tmp_path):
+    path, _ = _record(tmp_path)
+    recording, _, errors = compare(path)
+    assert len(recording.stamps_ns) == 81         # 80 ticks and the diagnostics jump
+    for name, (largest, rms) in errors.items():
+        assert largest <= 1e-12 and rms <= 1e-12, name
+
+
+def test_replay_follows_resets_and_parameter_changes(tmp_path):
+    path = tmp_path / 'changes.mcap'
+    rig = Rig(mcap_path=str(path), initial='rest')
+    try:
+        for k in range(60):
+            rig.send(alpha=0.03 + 0.01 * math.sin(0.3 * k), q=0.0, mach=0.5)
+            rig.tick()
+            if k == 20:
+                assert rig.reset().success
+            if k == 40:
+                assert rig.node.set_parameters([Parameter('x_ac', value=0.2)])[0].successful
+    finally:
+        rig.close()
+    recording, _, errors = compare(path)
+    assert len(recording.resets) == 1 and len(recording.configs) == 2
+    assert max(largest for largest, _ in errors.values()) <= 1e-12
+
+
+@pytest.mark.parametrize('bag', sorted(BAGS.glob('*.mcap')), ids=lambda p: p.stem)
+def test_sample_bags_replay_to_the_current_model(bag):
+    recording, _, errors = compare(bag)
+    assert len(recording.stamps_ns) > 50
+    assert max(largest for largest, _ in errors.values()) <= 1e-9
+    with AnyReader([bag]) as reader:
+        assert {c.topic for c in reader.connections} >= {'/alpha', '/q', '/mach', '/airloads'}
+
+
+def test_template_serializer_matches_rclpy():
+    scalar = TemplateSerializer(Float64(), lambda m, v: setattr(m, 'data', v[0]), 1)
+    for value in (0.0, -1.5, 1e-300, math.pi):
+        assert scalar((value,)) == canonical_cdr(Float64(data=value))
+        assert deserialize_message(scalar((value,)), Float64).data == value
+    loads = TemplateSerializer(airloads_message(0, ()), lambda m, v: setattr(
+        m, 'position', list(v)), 7, stamped=True)
+    values = (0.1, -0.2, 0.3, 1.4, -0.05, 0.06, 0.007)
+    stamp = 1_797_000_000_123_456_789
+    message = airloads_message(stamp, values)
+    assert deserialize_message(loads(values, stamp), JointState) == message
+    assert len(loads(values, stamp)) == len(canonical_cdr(message))
+    typestore = get_typestore(Stores.ROS2_JAZZY)           # an independent CDR decoder
+    decoded = typestore.deserialize_cdr(loads(values, stamp), 'sensor_msgs/msg/JointState')
+    assert tuple(decoded.position) == values and list(decoded.name) == list(message.name)
+
+
+def _start(name, *ros_args):
+    return subprocess.Popen([os.path.join(BIN, name), '--ros-args', *ros_args],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+@pytest.mark.parametrize('sig', (signal.SIGKILL, signal.SIGTERM), ids=('SIGKILL', 'SIGTERM'))
+def test_killed_node_leaves_a_readable_file(tmp_path, sig):
+    path = tmp_path / 'killed.mcap'
+    node = _start('airloads_node', '-p', f'mcap_path:={path}', '-p', 'log_flush_period:=0.2')
+    motion = _start('motion_node')
+    try:
+        deadline = time.monotonic() + 30
+        while time.monotonic() < deadline:
+            time.sleep(0.2)
+            if path.exists() and path.stat().st_size > 50_000:
+                break
+        time.sleep(1.0)
+        node.send_signal(sig)
+        killed_at = time.time_ns()
+        node.communicate(timeout=15)
+    finally:
+        motion.send_signal(signal.SIGINT)
+        motion.communicate(timeout=15)
+    messages = list(read_messages(path))
+    airloads = [stamp for topic, stamp, _ in messages if topic == '/airloads']
+    assert len(airloads) > 500
+    summary = file_summary(path)
+    names = [name for name, _ in read_metadata(path)]
+    if sig == signal.SIGKILL:
+        assert summary is None                       # no summary: the writer died
+        assert 'airfoil_ros' in names
+        lost = (killed_at - airloads[-1]) * 1e-9     # at most a flush period and a bit
+        assert lost < 0.2 + 0.5, lost
+    else:
+        assert summary is not None and summary.statistics.message_count == len(messages)
+        assert names[-1] == 'rosbag2'
+        assert node.returncode == 0
+
+
+def test_unwritable_log_path_keeps_the_node_streaming(tmp_path):
+    blocker = tmp_path / 'file'
+    blocker.write_text('not a folder')
+    rig = Rig(mcap_path=str(blocker / 'run.mcap'))
+    try:
+        rig.send(alpha=0.02, q=0.0, mach=0.4)
+        assert rig.tick() is not None
+        assert rig.tick() is not None
+        status, values = rig.latest_diagnostics()
+        assert status.level == status.ERROR
+        assert 'logging failed' in status.message and 'cannot write' in values['logger']
+    finally:
+        rig.close()
+
+
+def test_play_drives_a_node_whose_output_matches_the_recording(tmp_path):
+    recorded, _ = _record(tmp_path, name='source', ticks=60)
+    replay_path = tmp_path / 'played.mcap'
+    node = _start('airloads_node', '-p', 'use_sim_time:=true', '-p',
+                  f'mcap_path:={replay_path}')
+    try:
+        time.sleep(2.0)
+        play = subprocess.run([os.path.join(BIN, 'airfoil-ros'), 'play', str(recorded),
+                               '--clock', '--rate', '0.05'], capture_output=True, text=True,
+                              timeout=120)
+        assert play.returncode == 0, play.stderr
+        time.sleep(0.5)
+    finally:
+        node.send_signal(signal.SIGINT)
+        node.communicate(timeout=15)
+    source = read_recording(recorded)
+    played = read_recording(replay_path)
+    common, mine, theirs = np.intersect1d(source.stamps_ns, played.stamps_ns,
+                                          return_indices=True)
+    assert len(common) >= 55
+    np.testing.assert_allclose(played.values[theirs], source.values[mine], rtol=0, atol=1e-9)
