@@ -22,6 +22,7 @@ Chunks are finished at least every ``flush_period`` seconds, so after a crash
 (SIGKILL) the file reads up to the last finished chunk.
 """
 
+import contextlib
 from datetime import datetime
 import importlib
 import json
@@ -155,15 +156,17 @@ def canonical_cdr(message):
     """CDR bytes of ``message`` without the trailing bytes rclpy may append.
 
     ``rclpy.serialization.serialize_message`` returns, for some types (e.g.
-    JointState with empty trailing sequences), 8 bytes past the end of the CDR
-    data; strict readers (rosbags) reject those. The shortest prefix that
-    deserializes to the same message is the message.
+    JointState with empty trailing float64 sequences), 8 bytes past the end of
+    the CDR data; strict readers (rosbags) reject those. The shortest prefix that
+    deserializes to the same message is the message. Probing prints FastCDR
+    errors, so it runs with stderr silenced: for templates made once, not per message.
     """
     raw = serialize_message(message)
     cls = type(message)
     length = len(raw)
-    while length > 4 and _round_trips(raw[:length - 1], cls, message):
-        length -= 1
+    with _quiet_stderr():
+        while length > 4 and _round_trips(raw[:length - 1], cls, message):
+            length -= 1
     return raw[:length]
 
 
@@ -172,6 +175,20 @@ def _round_trips(raw, cls, message):
         return deserialize_message(raw, cls) == message
     except Exception:                   # noqa: B902 (any failure means: not this length)
         return False
+
+
+@contextlib.contextmanager
+def _quiet_stderr():
+    """Silence file descriptor 2 (C++ libraries print there) for a moment."""
+    sys.stderr.flush()
+    saved = os.dup(2)
+    with open(os.devnull, 'w') as null:
+        os.dup2(null.fileno(), 2)
+    try:
+        yield
+    finally:
+        os.dup2(saved, 2)
+        os.close(saved)
 
 
 class TemplateSerializer:
@@ -204,11 +221,12 @@ class TemplateSerializer:
             raise BagError(f'{type(template).__name__}: layout not recognised for patching')
         self._offset = raw.index(packed)
         # Zero the alignment padding (uninitialised memory) so files are reproducible.
-        for i in range(4, len(raw)):
-            if raw[i] and not self._offset <= i < self._offset + len(packed):
-                kept, raw[i] = raw[i], 0
-                if not _round_trips(bytes(raw), type(template), template):
-                    raw[i] = kept
+        with _quiet_stderr():
+            for i in range(4, len(raw)):
+                if raw[i] and not self._offset <= i < self._offset + len(packed):
+                    kept, raw[i] = raw[i], 0
+                    if not _round_trips(bytes(raw), type(template), template):
+                        raw[i] = kept
         self._raw = raw
         self._stamped = stamped
         values = [-0.5 * (i + 1) for i in range(count)]
@@ -337,7 +355,7 @@ class BagWriter:
             return
         converter = self.topics[topic][2]
         message = converter(payload) if converter is not None else payload
-        data = message if isinstance(message, bytes) else canonical_cdr(message)
+        data = message if isinstance(message, bytes) else serialize_message(message)
         self._writer.add_message(self._channels[topic], log_time_ns, data, log_time_ns)
         self._counts[topic] += 1
         self.written += 1

@@ -11,10 +11,12 @@ the recorded loads to rounding.
 from dataclasses import dataclass
 import json
 import math
+import struct
 from typing import List, Tuple
 
 from airfoil_ros.bag import BagError, iter_raw, read_metadata
 from airfoil_ros.model import AirfoilParams, Model, ModelInputError, simulate
+from airfoil_ros.record import AIRLOADS_FIELDS
 import numpy as np
 
 LOAD_NAMES = ('cn', 'cm', 'cc', 'cd')
@@ -44,10 +46,20 @@ def read_recording(path, topic='/airloads'):
         raise BagError(f'{path} has no airfoil_ros metadata record: not written by '
                        'airloads_node')
     stamps, rows = [], []
+    layout = None                       # (length, offset) of the float64 values in the CDR
     for _, channel, message in iter_raw(path, topics=[topic]):
-        decoded = deserialize_message(message.data, JointState)
+        data = message.data
         stamps.append(message.log_time)
-        rows.append(decoded.position)
+        if layout is not None and len(data) == layout[0]:
+            rows.append(np.frombuffer(data, '<f8', len(AIRLOADS_FIELDS), layout[1]))
+            continue
+        values = deserialize_message(data, JointState).position
+        rows.append(np.array(values))
+        # Every tick's message has the same names, hence the same layout: locate the
+        # values once and read the rest straight from the bytes.
+        packed = struct.pack(f'<{len(values)}d', *values)
+        if len(values) == len(AIRLOADS_FIELDS) and data.count(packed) == 1:
+            layout = (len(data), data.index(packed))
     if not rows:
         raise BagError(f'{path} has no {topic} messages')
     order = np.argsort(stamps, kind='stable')
