@@ -10,6 +10,7 @@ combined ``airloads`` (``sensor_msgs/JointState``, see ``AIRLOADS_FIELDS``).
 """
 
 import math
+import signal
 import sys
 import threading
 import time
@@ -452,6 +453,24 @@ class AirloadsNode(Node):
         return super().destroy_node()
 
 
+def spin_until_stopped(executor, finished=lambda: False):
+    """Spin ``executor`` until SIGINT or SIGTERM (or ``finished()``), without a traceback.
+
+    The signals only set a flag, so no KeyboardInterrupt is raised inside a
+    callback (the EventsExecutor would log it as FATAL), and the spin uses
+    ``spin_once`` with a timeout because ``EventsExecutor.spin()`` never returns here.
+    """
+    stop = threading.Event()
+    handlers = {number: signal.signal(number, lambda *_: stop.set())
+                for number in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        while not stop.is_set() and not finished() and executor.context.ok():
+            executor.spin_once(timeout_sec=0.1)
+    finally:
+        for number, handler in handlers.items():
+            signal.signal(number, handler)
+
+
 def build_qos(kind, depth=10):
     """Build the topics' QoS: reliable with ``depth``, or sensor_data."""
     if kind == 'sensor_data':
@@ -478,9 +497,7 @@ def main(args=None):
         node.start(qos)
         executor.add_node(node)
         node.prioritize_executor_thread()
-        # EventsExecutor.spin() here never sees SIGINT/SIGTERM; spin_once does.
-        while rclpy.ok():
-            executor.spin_once(timeout_sec=0.1)
+        spin_until_stopped(executor)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except (ParameterError, InvalidParameterValueException) as error:

@@ -9,11 +9,10 @@ node's clock (sim time aware) since start, at ``rate_hz``.
 import math
 import sys
 
-from airfoil_ros.airloads_node import build_qos
+from airfoil_ros.airloads_node import build_qos, spin_until_stopped
 from airfoil_ros.motion import build_motion, MOTIONS
 from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
 import rclpy
-from rclpy._rclpy_pybind11 import RCLError
 from rclpy.executors import ExternalShutdownException
 from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
@@ -78,13 +77,9 @@ class MotionNode(Node):
             self.finished = True
             return
         message = self._message
-        try:
-            for publisher, value in zip(self._input_pubs, self.motion(t)):
-                message.data = float(value)
-                publisher.publish(message)
-        except RCLError:
-            if self.context.ok():
-                raise                      # else: shutting down, the publishers are gone
+        for publisher, value in zip(self._input_pubs, self.motion(t)):
+            message.data = float(value)
+            publisher.publish(message)
 
 
 def main(args=None):
@@ -93,17 +88,12 @@ def main(args=None):
     node = None
     try:
         node = MotionNode()
-        # EventsExecutor: a 1 kHz timer at a third of the CPU of SingleThreadedExecutor
-        # here; its spin() never sees SIGINT, so spin_once in a loop.
+        # EventsExecutor: a 1 kHz timer at a third of the CPU of SingleThreadedExecutor.
         executor = EventsExecutor()
         executor.add_node(node)
-        while rclpy.ok() and not node.finished:
-            executor.spin_once(timeout_sec=0.1)
+        spin_until_stopped(executor, lambda: node.finished)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
-    except RCLError:                  # the context went invalid between ok() and the wait
-        if rclpy.ok():
-            raise
     except ValueError as error:
         print(f'motion_node: {error}', file=sys.stderr)
         return 2

@@ -85,9 +85,10 @@ def _stamp(message):
 def test_node_process_driven_by_clock_matches_simulate(probe):
     node = _start('airloads_node', '-p', 'use_sim_time:=true', '-p', 'rate_hz:=500.0')
     try:
-        probe.spin_until(lambda: probe.node.count_subscribers('alpha') > 0
-                         and probe.node.count_subscribers('/clock') > 0
-                         and probe.node.count_publishers('airloads') > 0)
+        # Reliable delivery starts when our writers have matched the node's readers.
+        probe.spin_until(lambda: all(p.get_subscription_count() > 0 for p in (
+            *probe.inputs.values(), probe.clock)) and probe.node.count_publishers('airloads'))
+        time.sleep(0.5)
         period = 2_000_000
         t = np.arange(60) * period * 1e-9
         alpha = 0.03 * np.sin(2 * math.pi * 10 * t)
