@@ -10,12 +10,11 @@ twice a second and the node's timing at the end.
 import math
 import os
 from pathlib import Path
-import signal
 import subprocess
 import sys
 import time
 
-from airfoil_ros.node_bench import executable
+from airfoil_ros.node_bench import executable, stop_processes
 from airfoil_ros.record import AIRLOADS_FIELDS
 from diagnostic_msgs.msg import DiagnosticArray
 import rclpy
@@ -97,13 +96,7 @@ def run_demo(duration_s, mcap_path, print_line=print):
     except KeyboardInterrupt:
         pass
     finally:
-        for process in (motion, node):
-            process.send_signal(signal.SIGINT)
-        for process in (motion, node):
-            try:
-                process.wait(timeout=10)
-            except subprocess.TimeoutExpired:
-                process.kill()
+        stop_processes((motion, node))
         executor.shutdown()
         summary.destroy_node()
         context.try_shutdown()

@@ -83,13 +83,7 @@ def run_node(rate_hz, duration_s, extra_args=(), domain_id=None, warmup_s=2.0,
         _spin_for(executor, 1.2)                      # one more diagnostics message
         values = dict(listener.values or {})
     finally:
-        for process in (node, motion):
-            process.send_signal(signal.SIGINT)
-        for process in (node, motion):
-            try:
-                process.wait(timeout=10)
-            except subprocess.TimeoutExpired:
-                process.kill()
+        stop_processes((node, motion))
         listener.destroy_node()
         executor.shutdown()
         context.try_shutdown()
@@ -106,6 +100,17 @@ def bare_loop(rate_hz, duration_s):
     output = subprocess.run([sys.executable, '-c', code], check=True, capture_output=True,
                             text=True).stdout
     return json.loads(output)
+
+
+def stop_processes(processes, timeout=10.0):
+    """SIGINT each process, wait for all, kill those still running after ``timeout``."""
+    for process in processes:
+        process.send_signal(signal.SIGINT)
+    for process in processes:
+        try:
+            process.wait(timeout=timeout)
+        except subprocess.TimeoutExpired:
+            process.kill()
 
 
 def _spin_for(executor, seconds):

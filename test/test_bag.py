@@ -252,3 +252,20 @@ def test_play_drives_a_node_whose_output_matches_the_recording(tmp_path):
                                           return_indices=True)
     assert len(common) >= 55
     np.testing.assert_allclose(played.values[theirs], source.values[mine], rtol=0, atol=1e-9)
+
+
+def test_full_disk_is_reported_and_streaming_goes_on(tmp_path):
+    full = tmp_path / 'full.mcap'
+    full.symlink_to('/dev/full')                       # every write: ENOSPC
+    rig = Rig(mcap_path=str(full), log_flush_period=0.05)
+    try:
+        rig.send(alpha=0.02, q=0.0, mach=0.4)
+        for _ in range(20):
+            assert rig.tick() is not None
+        rig.spin_for(0.3)                              # the writer flushes and fails
+        assert rig.tick() is not None
+        status, values = rig.latest_diagnostics()
+        assert status.level == status.ERROR
+        assert 'No space left on device' in values['logger']
+    finally:
+        rig.close()

@@ -1,0 +1,94 @@
+# Copyright 2026 airfoil_ros developers
+# SPDX-License-Identifier: Apache-2.0
+"""The standard forcings against closed forms and their own definitions."""
+
+import math
+
+from airfoil_ros.motion import (
+    build_motion, CsvMotion, omega_from_reduced_frequency, PitchOscillation, Ramp,
+    RotorSection,
+)
+from airfoil_ros.motion_node import MOTION_PARAMETERS
+import numpy as np
+import pytest
+
+CHORD, A = 0.3, 340.3
+
+
+def _values(**changes):
+    values = {name: default for name, (default, _, _) in MOTION_PARAMETERS.items()}
+    values.update(changes)
+    return values
+
+
+def test_reduced_frequency():
+    # k = omega c / (2 V): at M = 0.4, k = 0.075, V = 136.12 m/s, omega = 68.06 rad/s.
+    omega = omega_from_reduced_frequency(0.075, 0.4, CHORD, A)
+    assert omega == pytest.approx(2 * 0.075 * 0.4 * A / CHORD, rel=1e-15)
+    assert omega * CHORD / (2 * 0.4 * A) == pytest.approx(0.075, rel=1e-15)
+
+
+@pytest.mark.parametrize('motion', (
+    PitchOscillation(0.4, 0.05, 0.08, 68.0, CHORD, A, harmonics=((3, 0.01, 0.3),)),
+    RotorSection(0.5, 0.2, 0.07, 0.05, 1.0, 5.0, CHORD, A),
+), ids=('pitch', 'rotor'))
+def test_pitch_rate_is_alpha_dot_c_over_v(motion):
+    t = np.linspace(0.0, 0.3, 300_001)
+    alpha, q, mach = motion(t)
+    alpha_dot = np.gradient(alpha, t)
+    np.testing.assert_allclose(q[1:-1], (alpha_dot * CHORD / (mach * A))[1:-1],
+                               rtol=0, atol=1e-6 * np.max(np.abs(q)))
+
+
+def test_pitch_harmonics_add_up():
+    motion = PitchOscillation(0.4, 0.05, 0.08, 68.0, CHORD, A, harmonics=((3, 0.01, 0.3),))
+    t = np.array([0.0, 0.01, 0.123])
+    expected = 0.05 + 0.08 * np.sin(68.0 * t) + 0.01 * np.sin(3 * 68.0 * t + 0.3)
+    np.testing.assert_allclose(motion(t)[0], expected, rtol=1e-15)
+
+
+def test_ramp_starts_and_stops_with_its_rate():
+    motion = Ramp(0.2, 0.0, math.radians(10.0), 2.0, 0.1, CHORD, A)
+    alpha, q, mach = motion(np.array([0.0, 0.1, 0.15, 0.2, 1.0]))
+    np.testing.assert_allclose(alpha, [0.0, 0.0, 0.1, math.radians(10.0), math.radians(10.0)],
+                               rtol=1e-15)
+    assert q[2] == pytest.approx(2.0 * CHORD / (0.2 * A), rel=1e-15)
+    assert q[0] == q[4] == 0.0 and np.all(mach == 0.2)
+
+
+def test_plunge_and_step_from_parameters():
+    plunge = build_motion('plunge', _values(alpha_amplitude=0.03, mach=0.2, k=0.125))
+    omega = omega_from_reduced_frequency(0.125, 0.2, CHORD, A)
+    alpha, q, _ = plunge(math.pi / (2 * omega))
+    assert alpha == pytest.approx(0.03, rel=1e-12) and q == 0.0
+    step = build_motion('step', _values(alpha_mean=0.0, alpha_end=0.1, start_time=0.5))
+    assert step(np.array([0.49, 0.5]))[0].tolist() == [0.0, 0.1]
+
+
+def test_csv_motion_interpolates_holds_and_loops(tmp_path):
+    path = tmp_path / 'motion.csv'
+    path.write_text('time,alpha,q,mach\n0,0,0,0.3\n1,0.1,0.01,0.5\n')
+    alpha, q, mach = CsvMotion(path)(np.array([0.5, 2.0]))
+    np.testing.assert_allclose(alpha, [0.05, 0.1], rtol=1e-15)
+    np.testing.assert_allclose(mach, [0.4, 0.5], rtol=1e-15)
+    looped = CsvMotion(path, loop=True)(1.25)
+    assert looped[0] == pytest.approx(0.025, rel=1e-12)
+
+
+@pytest.mark.parametrize('text, pattern', (
+    ('time,alpha,q,mach\n0,0,0,0.3\n', 'at least 2 rows'),
+    ('0,0,0,0.3\n0,0.1,0,0.3\n', 'time must increase strictly'),
+    ('0,0,x,0.3\n1,0,0,0.3\n', 'expected numbers'),
+), ids=('one-row', 'time', 'text'))
+def test_bad_csv_files_are_rejected(tmp_path, text, pattern):
+    path = tmp_path / 'bad.csv'
+    path.write_text(text)
+    with pytest.raises(ValueError, match=pattern):
+        CsvMotion(path)
+
+
+def test_unknown_motion_and_bad_harmonics():
+    with pytest.raises(ValueError, match=r"motion = 'wiggle' is not one of"):
+        build_motion('wiggle', _values())
+    with pytest.raises(ValueError, match=r'harmonics = \[3.0, 0.1\]: expected'):
+        build_motion('pitch', _values(harmonics=[3.0, 0.1]))
