@@ -22,10 +22,10 @@ START_NS = 1_000_000_000
 class Rig:
     """One AirloadsNode under sim time plus the publishers and listeners a test needs."""
 
-    def __init__(self, **overrides):
+    def __init__(self, sim_time=True, **overrides):
         self.context = rclpy.Context()
         rclpy.init(context=self.context)
-        parameters = [Parameter('use_sim_time', value=True)]
+        parameters = [Parameter('use_sim_time', value=sim_time)]
         parameters += [Parameter(name, value=value) for name, value in overrides.items()]
         self.node = AirloadsNode(context=self.context, parameter_overrides=parameters)
         self.node.start(build_qos('reliable', 10))
@@ -44,8 +44,8 @@ class Rig:
         self.executor.add_node(self.node)
         self.executor.add_node(self.io)
         self.now_ns = None
-        self.spin_until(lambda: self.node.count_subscribers('/clock') > 0 and all(
-            self.node.count_publishers(name) > 0 for name in self.inputs))
+        self.spin_until(lambda: (self.node.count_subscribers('/clock') > 0 or not sim_time)
+                        and all(self.node.count_publishers(name) > 0 for name in self.inputs))
 
     def spin_until(self, condition, timeout=5.0):
         """Spin both nodes until ``condition()``; fail after ``timeout`` seconds."""

@@ -197,3 +197,19 @@ def test_shipped_parameter_files_load(name):
     finally:
         node.destroy_node()
         context.try_shutdown()
+
+
+@pytest.mark.parametrize('rig', [{'sim_time': False}], indirect=True)
+def test_tick_thread_follows_a_rate_change_at_run_time(rig):
+    rig.send(alpha=0.05, q=0.0, mach=MACH)
+    rig.spin_until(lambda: len(rig.airloads) > 50)
+    assert rig.node.set_parameters([Parameter('rate_hz', value=250.0)])[0].successful
+    rig.spin_for(0.05)
+    count = len(rig.airloads)
+    rig.spin_until(lambda: len(rig.airloads) > count + 30)
+    stamps = np.array([m.header.stamp.sec * 10**9 + m.header.stamp.nanosec
+                       for m in rig.airloads[count:]])
+    steps = np.diff(stamps)
+    assert np.all(steps % 4_000_000 == 0)            # whole 4 ms periods (missed included)
+    assert np.median(steps) == 4_000_000
+    assert rig.airloads[-1].position[3] == pytest.approx(CN_ALPHA * 0.05, rel=1e-12)

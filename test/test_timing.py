@@ -1,0 +1,60 @@
+# Copyright 2026 airfoil_ros developers
+# SPDX-License-Identifier: Apache-2.0
+"""Tick schedule and histograms (pure Python, no ROS)."""
+
+import time
+
+from airfoil_ros.timing import bare_loop_figures, Histogram, TickSchedule
+import numpy as np
+import pytest
+
+MS = 1_000_000
+
+
+def test_on_time_ticks_advance_one_period():
+    schedule = TickSchedule(MS, 0)
+    assert schedule.deadline_ns == MS
+    assert schedule.advance(MS + 30_000) == (1, 30_000)
+    assert schedule.advance(2 * MS) == (1, 0)
+    assert schedule.index == 2
+
+
+def test_late_wake_skips_to_the_newest_due_tick_and_counts_the_missed():
+    schedule = TickSchedule(MS, 0)
+    periods, lateness = schedule.advance(4 * MS + 500_000)     # 3.5 periods late
+    assert (periods, lateness) == (4, 500_000)
+    assert schedule.deadline_ns == 5 * MS
+
+
+def test_retime_keeps_the_current_tick_and_uses_the_new_period():
+    schedule = TickSchedule(MS, 0)
+    schedule.advance(3 * MS)
+    schedule.retime(MS // 2, 3 * MS + 10)
+    assert schedule.deadline_ns == 3 * MS + MS // 2
+    assert schedule.advance(3 * MS + MS // 2) == (1, 0)
+
+
+def test_wait_reaches_the_deadline():
+    schedule = TickSchedule(2 * MS, time.monotonic_ns())
+    schedule.wait(100_000)
+    assert time.monotonic_ns() >= schedule.deadline_ns
+
+
+def test_histogram_percentiles_match_numpy_to_the_bin():
+    rng = np.random.default_rng(3)
+    samples = rng.gamma(2.0, 40_000.0, 20_000).astype(np.int64)   # ns
+    histogram = Histogram()
+    for value in samples.tolist():
+        histogram.add(value)
+    for percent in (50, 99):
+        expected = np.percentile(samples // 1000, percent, method='inverted_cdf')
+        assert histogram.percentile_us(percent) == pytest.approx(expected, abs=1)
+    assert histogram.max_ns == samples.max() and histogram.count == samples.size
+    histogram.clear()
+    assert histogram.count == 0 and np.isnan(histogram.percentile_us(50))
+
+
+def test_bare_loop_reports_every_tick():
+    figures = bare_loop_figures(1000.0, 0.2)
+    assert figures['ticks'] + figures['missed'] == pytest.approx(200, abs=2)
+    assert figures['p50'] <= figures['p99'] <= figures['max']
