@@ -6,7 +6,7 @@ Thin glue around ``airfoil_ros.model.Model``: each tick reads the latest valid
 inputs, advances the model by exactly the elapsed periods, publishes, and hands
 the tick to the MCAP logger. Topics (``std_msgs/Float64``, SI units): in
 ``alpha`` [rad], ``q`` [-], ``mach`` [-]; out ``cn``, ``cm``, ``cc``, ``cd`` and the
-combined ``airloads`` (``sensor_msgs/JointState``, see ``AIRLOADS_FIELDS``).
+combined ``airloads`` (``sensor_msgs/JointState``, see ``record.AIRLOADS_FIELDS``).
 """
 
 import math
@@ -143,6 +143,7 @@ class AirloadsNode(Node):
                               self.get_parameter('log_flush_period').value)
         self._log_topics = {name: subscription.topic_name
                             for name, subscription in self._subscriptions_by_input.items()}
+        self._log_airloads_topic = self._airloads_pub.topic_name
         error = self._log.open()
         if error:
             self.get_logger().error(f'MCAP logging off: {error}; streaming continues')
@@ -325,7 +326,7 @@ class AirloadsNode(Node):
                 throttle_duration_sec=5.0)
         values = (alpha, q, mach, cn, cm, cc, cd)
         if self._log is not None:             # every step is logged, published or not
-            self._log.put(self._airloads_pub.topic_name, tick_ns, (tick_ns, values))
+            self._log.put(self._log_airloads_topic, tick_ns, (tick_ns, values))
         if self._stale and self.config.stale_policy == 'stop':
             return new_period
         message = self._message

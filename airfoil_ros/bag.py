@@ -344,8 +344,8 @@ class BagWriter:
                 if time.monotonic() >= next_flush:
                     self._writer.flush()
                     next_flush = time.monotonic() + self.flush_period
-            except (OSError, ValueError) as error:
-                self.error = f'writing {self.file_path} failed: {error}'
+            except Exception as error:   # noqa: B902 (any failure: report it, keep the node up)
+                self.error = f'writing {self.file_path} failed: {error!r}'
                 break
         self._finish()
 
