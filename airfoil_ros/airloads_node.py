@@ -144,6 +144,9 @@ class AirloadsNode(Node):
         self._log_topics = {name: subscription.topic_name
                             for name, subscription in self._subscriptions_by_input.items()}
         self._log_airloads_topic = self._airloads_pub.topic_name
+        # ROS time without sim time is the system clock: time.time_ns is 20 times cheaper.
+        self._receive_time_ns = (time.time_ns if not self.get_parameter('use_sim_time').value
+                                 else lambda: self.get_clock().now().nanoseconds)
         error = self._log.open()
         if error:
             self.get_logger().error(f'MCAP logging off: {error}; streaming continues')
@@ -172,7 +175,7 @@ class AirloadsNode(Node):
             latch.receive_ns = time.monotonic_ns()
             latch.received += 1
             if self._log is not None:
-                self._log.put(self._log_topics[name], self.get_clock().now().nanoseconds, value)
+                self._log.put(self._log_topics[name], self._receive_time_ns(), value)
         return accept
 
     def _input_error(self, name, value):
@@ -339,6 +342,8 @@ class AirloadsNode(Node):
                 scalar.data = value
                 publisher.publish(scalar)
         counts['published'] += 1
+        if self._log is not None:
+            self._log.kick()
         done = time.monotonic_ns()
         alpha_receive = self._latches['alpha'].receive_ns
         if alpha_receive > self._last_tick_ns:

@@ -18,7 +18,7 @@ import sys
 import tempfile
 import time
 
-from airfoil_ros.timing import process_cpu_seconds, process_rss_bytes
+from airfoil_ros.timing import child_pids, process_cpu_seconds, process_rss_bytes
 from diagnostic_msgs.msg import DiagnosticArray
 import rclpy
 from rclpy.node import Node
@@ -76,9 +76,14 @@ def run_node(rate_hz, duration_s, extra_args=(), domain_id=None, warmup_s=2.0,
     try:
         _spin_for(executor, warmup_s)
         rss_start = process_rss_bytes(node.pid)
+        children = child_pids(node.pid)
         cpu_start, wall_start = process_cpu_seconds(node.pid), time.monotonic()
+        children_start = sum(process_cpu_seconds(child) for child in children)
         _spin_for(executor, duration_s)
-        cpu = (process_cpu_seconds(node.pid) - cpu_start) / (time.monotonic() - wall_start)
+        wall = time.monotonic() - wall_start
+        cpu = (process_cpu_seconds(node.pid) - cpu_start) / wall
+        children_cpu = (sum(process_cpu_seconds(child) for child in children)
+                        - children_start) / wall
         rss_end = process_rss_bytes(node.pid)
         _spin_for(executor, 1.2)                      # one more diagnostics message
         values = dict(listener.values or {})
@@ -89,7 +94,8 @@ def run_node(rate_hz, duration_s, extra_args=(), domain_id=None, warmup_s=2.0,
         context.try_shutdown()
     if not values:
         raise RuntimeError(f'no diagnostics from airloads_node: {node.stderr.read()[-2000:]}')
-    values.update(cpu_percent=100.0 * cpu, rss_start=rss_start, rss_end=rss_end)
+    values.update(cpu_percent=100.0 * cpu, writer_cpu_percent=100.0 * children_cpu,
+                  rss_start=rss_start, rss_end=rss_end)
     return values
 
 
@@ -130,13 +136,15 @@ def _row(label, values):
             f"{float(values['lateness_max_us_total']):8.0f} "
             f"{float(values['latency_p50_us_total']):7.0f} "
             f"{float(values['latency_p99_us_total']):7.0f} {values['cpu_percent']:6.1f}% "
-            f"{values['rss_start'] / 2**20:6.1f} {values['rss_end'] / 2**20:6.1f}")
+            f"{values['rss_start'] / 2**20:6.1f} {values['rss_end'] / 2**20:6.1f} "
+            f"{values['writer_cpu_percent']:6.1f}%")
 
 
 HEADER = (f"  {'case':22s} {'rate Hz':>9s} {'missed':>7s} {'events':>6s} {'missed':>8s} "
           f"{'late50':>7s} "
           f"{'late99':>7s} {'lateMax':>8s} {'lat50':>7s} {'lat99':>7s} {'CPU':>7s} "
-          f"{'RSS0':>6s} {'RSS1':>6s}\n  (lateness and latency in us, RSS in MiB)")
+          f"{'RSS0':>6s} {'RSS1':>6s} {'writer':>7s}\n  (lateness and latency in us, RSS in MiB; "
+          'CPU: the node process, writer: its MCAP writer process)')
 
 
 def logger_throughput(messages=200_000):

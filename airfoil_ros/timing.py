@@ -157,6 +157,15 @@ def process_cpu_seconds(pid):
     return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
 
 
+def child_pids(pid):
+    """Process ids of the children of ``pid`` (e.g. the MCAP writer process)."""
+    children = []
+    for task in os.listdir(f'/proc/{pid}/task'):
+        with open(f'/proc/{pid}/task/{task}/children') as stream:
+            children += [int(child) for child in stream.read().split()]
+    return children
+
+
 def process_rss_bytes(pid):
     """Resident set size of process ``pid`` [bytes], from /proc."""
     with open(f'/proc/{pid}/status') as stream:

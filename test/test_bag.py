@@ -182,10 +182,13 @@ def _start(name, *ros_args):
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
 
-@pytest.mark.parametrize('sig', (signal.SIGKILL, signal.SIGTERM), ids=('SIGKILL', 'SIGTERM'))
-def test_killed_node_leaves_a_readable_file(tmp_path, sig):
+@pytest.mark.parametrize('how', ('SIGKILL-node', 'SIGKILL-group', 'SIGTERM'))
+def test_killed_node_leaves_a_readable_file(tmp_path, how):
     path = tmp_path / 'killed.mcap'
-    node = _start('airloads_node', '-p', f'mcap_path:={path}', '-p', 'log_flush_period:=0.2')
+    node = subprocess.Popen([os.path.join(BIN, 'airloads_node'), '--ros-args', '-p',
+                             f'mcap_path:={path}', '-p', 'log_flush_period:=0.2'],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            start_new_session=True)        # its own group, with the writer
     motion = _start('motion_node')
     try:
         deadline = time.monotonic() + 30
@@ -194,25 +197,34 @@ def test_killed_node_leaves_a_readable_file(tmp_path, sig):
             if path.exists() and path.stat().st_size > 50_000:
                 break
         time.sleep(1.0)
-        node.send_signal(sig)
+        if how == 'SIGKILL-group':
+            os.killpg(node.pid, signal.SIGKILL)            # node and writer process die
+        else:
+            node.send_signal(signal.SIGKILL if how == 'SIGKILL-node' else signal.SIGTERM)
         killed_at = time.time_ns()
         node.communicate(timeout=15)
     finally:
         motion.send_signal(signal.SIGINT)
         motion.communicate(timeout=15)
+    if how != 'SIGKILL-group':                             # the writer finishes the file
+        deadline = time.monotonic() + 15
+        while file_summary(path) is None and time.monotonic() < deadline:
+            time.sleep(0.1)
     messages = list(read_messages(path))
     airloads = [stamp for topic, stamp, _ in messages if topic == '/airloads']
     assert len(airloads) > 500
     summary = file_summary(path)
     names = [name for name, _ in read_metadata(path)]
-    if sig == signal.SIGKILL:
-        assert summary is None                       # no summary: the writer died
-        assert 'airfoil_ros' in names
-        lost = (killed_at - airloads[-1]) * 1e-9     # at most a flush period and a bit
-        assert lost < 0.2 + 0.5, lost
+    assert 'airfoil_ros' in names
+    lost = (killed_at - airloads[-1]) * 1e-9
+    if how == 'SIGKILL-group':
+        assert summary is None                             # readable up to the last chunk
+        assert lost < 0.2 + 0.5, lost                      # a flush period and a bit
     else:
         assert summary is not None and summary.statistics.message_count == len(messages)
         assert names[-1] == 'rosbag2'
+        assert lost < 0.1, lost                            # only what was not yet sent
+    if how == 'SIGTERM':
         assert node.returncode == 0
 
 
