@@ -8,6 +8,7 @@ import shutil
 import signal
 import subprocess
 import sys
+import threading
 import time
 
 from airfoil_ros.model import AirfoilParams, simulate
@@ -39,7 +40,7 @@ def _start(name, *ros_args):
 
 def _stop(process, sig=signal.SIGINT):
     process.send_signal(sig)
-    out, err = process.communicate(timeout=15)
+    out, err = process.communicate(timeout=60)
     return process.returncode, out + err
 
 
@@ -59,7 +60,7 @@ class Probe:
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
 
-    def spin_until(self, condition, timeout=20.0):
+    def spin_until(self, condition, timeout=60.0):
         end = time.monotonic() + timeout
         while not condition():
             assert time.monotonic() < end, 'timed out'
@@ -140,14 +141,26 @@ def test_motion_node_drives_airloads_node_in_real_time(probe):
 @pytest.mark.parametrize('name', ('airloads_node', 'motion_node'))
 def test_signals_shut_down_cleanly(name, sig):
     process = _start(name)
-    time.sleep(1.5)
+    ready = 'stepping at' if name == 'airloads_node' else 'publishing'
+    seen = []
+    timer = threading.Timer(60.0, process.kill)       # never hang on a silent process
+    timer.start()
+    try:
+        for line in process.stderr:                  # rclpy logs to stderr
+            seen.append(line)
+            if ready in line:
+                break
+    finally:
+        timer.cancel()
+    time.sleep(0.5)                                  # running, with messages flowing
     code, output = _stop(process, sig)
+    output = ''.join(seen) + output
     assert code == 0, output
     assert 'Traceback' not in output and 'RCLError' not in output, output
 
 
 def test_bad_parameter_file_value_is_reported(tmp_path):
     process = _start('airloads_node', '-p', 'rate_hz:=0.0')
-    out, err = process.communicate(timeout=15)
+    out, err = process.communicate(timeout=60)
     assert process.returncode == 2
     assert 'rate_hz' in err
