@@ -25,9 +25,10 @@ import numpy as np
 from scipy.signal import lfilter
 
 __all__ = [
-    'AirfoilParams', 'Airloads', 'MachTable', 'Model', 'ModelInputError', 'ModelState',
-    'ParameterError', 'frequency_response', 'indicial_response', 'jones_indicial',
-    'jones_matrices', 'matrices', 'nondimensional_pitch_rate', 'simulate', 'theodorsen',
+    'STATE_NAMES', 'AirfoilParams', 'Airloads', 'MachTable', 'Model', 'ModelInputError',
+    'ModelState', 'ParameterError', 'frequency_response', 'indicial_response',
+    'jones_indicial', 'jones_matrices', 'matrices', 'nondimensional_pitch_rate', 'simulate',
+    'theodorsen',
 ]
 
 STATE_NAMES = ('circ_1', 'circ_2', 'nc_alpha', 'nc_q', 'nc_m_alpha_1', 'nc_m_alpha_2',
@@ -357,8 +358,8 @@ def nondimensional_pitch_rate(params, alpha_dot, mach):
 def matrices(params, mach):
     """Linear model at fixed Mach: ``z' = A z + B u``, ``y = C z + D u``.
 
-    States are the lagged angles z (MODEL.md), ``u = [alpha, q]``,
-    ``y = [C_N, C_M]``; for coupling with structural equations.
+    States are the lagged angles z (MODEL.md), in the order of ``STATE_NAMES``,
+    ``u = [alpha, q]``, ``y = [C_N, C_M]``; for coupling with structural equations.
 
     Returns
     -------

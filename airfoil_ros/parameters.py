@@ -85,8 +85,6 @@ PARAMETERS = (
                   'most data a crash can lose [s]', 0.05, 60.0, read_only=True),
 )
 
-SPECS = {spec.name: spec for spec in PARAMETERS}
-
 
 @dataclass(frozen=True)
 class NodeConfig:
