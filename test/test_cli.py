@@ -8,6 +8,7 @@ from pathlib import Path
 from airfoil_ros import cases
 from airfoil_ros.cli import main
 from airfoil_ros.model import AirfoilParams, frequency_response
+from airfoil_ros.replay import read_recording
 import numpy as np
 import pytest
 
@@ -63,7 +64,6 @@ def test_validate_writes_bags_and_plots_and_passes(tmp_path, capsys):
 def test_sample_bags_are_the_current_validation_cases(name, tmp_path):
     # The shipped bags are regression data: the cases still produce the same inputs.
     case = {c.name: c for c in cases.all_cases()}[name]
-    from airfoil_ros.replay import read_recording
     recorded = read_recording(BAGS / f'{name}.mcap')
     np.testing.assert_allclose(recorded.values[:, 0], case.alpha, rtol=0, atol=1e-15)
     np.testing.assert_allclose(recorded.values[:, 3], case.loads.cn, rtol=0, atol=1e-9)
