@@ -18,7 +18,7 @@ import pytest
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
-from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rclpy.qos import qos_profile_sensor_data, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
@@ -164,3 +164,28 @@ def test_bad_parameter_file_value_is_reported(tmp_path):
     out, err = process.communicate(timeout=60)
     assert process.returncode == 2
     assert 'rate_hz' in err
+
+
+def test_sensor_data_qos_is_best_effort_on_every_topic(probe):
+    node = _start('airloads_node', '-p', 'qos:=sensor_data', '-p', 'use_sim_time:=true')
+    best_effort = []
+    probe.node.create_subscription(JointState, 'airloads', best_effort.append,
+                                   qos_profile_sensor_data)
+    try:
+        probe.spin_until(lambda: all(p.get_subscription_count() > 0 for p in (
+            *probe.inputs.values(), probe.clock)) and probe.node.count_publishers('airloads'))
+        time.sleep(0.5)
+        for k in range(20):
+            for publisher in probe.inputs.values():
+                publisher.publish(Float64(data=0.4))
+            probe.executor.spin_once(timeout_sec=0.02)
+            probe.clock.publish(Clock(clock=rclpy.time.Time(
+                nanoseconds=10**9 + k * 1_000_000).to_msg()))
+            probe.executor.spin_once(timeout_sec=0.02)
+        probe.spin_until(lambda: len(best_effort) >= 10)
+        info = probe.node.get_publishers_info_by_topic('/airloads')
+    finally:
+        code, output = _stop(node)
+    assert code == 0, output
+    assert probe.airloads == []              # the reliable subscription matches nothing
+    assert [i.qos_profile.reliability for i in info] == [ReliabilityPolicy.BEST_EFFORT]
