@@ -182,9 +182,7 @@ class AirloadsNode(Node):
         if not math.isfinite(value):
             return f'{name} = {value}: not finite'
         if name == 'mach':
-            low, high = self.config.airfoil.mach_range
-            if not (0.0 < value < 1.0 and low <= value <= high):
-                return f'mach = {value}: outside the valid range [{low}, {high}]'
+            return self.config.airfoil.mach_error(value)
         return None
 
     # --- parameters -------------------------------------------------------------------

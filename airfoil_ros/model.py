@@ -231,16 +231,22 @@ class AirfoilParams:
                 low, high = max(low, table.mach[0]), min(high, table.mach[-1])
         return low, high
 
+    def mach_error(self, mach):
+        """Return why the float ``mach`` is out of range, or None when it is valid."""
+        low, high = self.mach_range
+        if 0.0 < mach < 1.0 and low <= mach <= high:
+            return None
+        return (f'mach = {mach} is outside the valid range [{low}, {high}] '
+                '(the model needs 0 < M < 1, and the Mach tables and limits)')
+
     def check_mach(self, mach):
         """Raise ModelInputError unless every ``mach`` is finite and in range."""
         array = _check_finite('mach', mach)
         low, high = self.mach_range
         bad = (array <= 0.0) | (array >= 1.0) | (array < low) | (array > high)
         if np.any(bad):
-            value = array[bad].flat[0] if array.ndim else float(array)
-            raise ModelInputError(
-                f'mach = {value} is outside the valid range [{low}, {high}] '
-                f'(the model needs 0 < M < 1, and the Mach tables and limits)')
+            raise ModelInputError(self.mach_error(
+                float(array[bad].flat[0] if array.ndim else array)))
         return array
 
     def lift_slope(self, mach):
@@ -545,11 +551,9 @@ class Model:
         if not (math.isfinite(alpha) and math.isfinite(q)):
             name, value = ('alpha', alpha) if not math.isfinite(alpha) else ('q', q)
             raise ModelInputError(f'{name} = {value} is not finite: expected a finite number')
-        low, high = self.params.mach_range
-        if not (0.0 < mach < 1.0 and low <= mach <= high):
-            raise ModelInputError(
-                f'mach = {mach} is outside the valid range [{low}, {high}] '
-                f'(the model needs 0 < M < 1, and the Mach tables and limits)')
+        error = self.params.mach_error(mach)
+        if error is not None:
+            raise ModelInputError(error)
 
     def _step_weights(self, mach_mid, h):
         key = (mach_mid, h)
