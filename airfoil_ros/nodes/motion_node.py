@@ -94,6 +94,11 @@ MOTION_PARAMETERS = {
 }
 
 
+def motion_defaults():
+    """Every motion_node parameter's default value, by name."""
+    return {name: default for name, (default, _, _) in MOTION_PARAMETERS.items()}
+
+
 def check_motion_values(values):
     """Check the choices and build the motion; raise ValueError naming the bad value."""
     for name, accepted in CHOICES.items():
