@@ -234,3 +234,104 @@ def test_shipped_naca0012_table():
     assert 1.25 < p.cn1 < 1.40 and p.cn2 == pytest.approx(-p.cn1, rel=1e-12)
     assert 'McAlister' in table.source
     assert 'NACA 0012' in table.report()
+
+
+# --- issue 17: large, malformed and implausible tables --------------------------------------
+
+def test_defect17_11_large_table_loads_without_a_python_object_per_value(tmp_path):
+    """Load a 10^5-row CSV table at < 250 bytes a row at peak.
+
+    One float64 per value is 32 bytes a row; a list of Python floats per row, as
+    before, peaked at ~440.
+    """
+    import tracemalloc
+    rows = 100_000
+    alpha_deg = np.linspace(-180.0, 180.0, rows)
+    a = np.radians(alpha_deg)
+    columns = np.column_stack([alpha_deg, np.pi * np.sin(2 * a), 0.01 + np.sin(a) ** 2,
+                               -0.1 * np.sin(a)])
+    path = tmp_path / 'large.csv'
+    with open(path, 'w') as out:
+        out.write('# linear_range_deg: -5 5\nalpha_deg,cl,cd,cm\n')
+        np.savetxt(out, columns, delimiter=',', fmt='%.17g')
+    tracemalloc.start()
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter('ignore', TableWarning)
+            table = AirfoilTable.load(path)
+        polar = table.at_mach(0.3)
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert peak < 250 * rows, f'peak {peak / rows:.0f} bytes a row'
+    assert len(polar.alpha) == rows and polar.alpha.itemsize == 8
+    # The fast reader reads the numbers written (17 digits: exactly) and the option comment.
+    for name, column in zip(('alpha_deg', 'cl', 'cd', 'cm'), columns.T):
+        np.testing.assert_array_equal(getattr(table.polars[0], name), column, err_msg=name)
+    assert table.polars[0].linear_range_deg == (-5.0, 5.0)
+
+
+def test_csv_reader_names_the_bad_line(tmp_path):
+    path = tmp_path / 'bad.csv'
+    body = ''.join(f'{a},{0.1 * a},0.01,0\n' for a in range(-6, 7))
+    path.write_text('alpha_deg,cl,cd,cm\n' + body + '7,0.7,x,0\n')
+    with pytest.raises(TableError, match=r"bad\.csv: line 15: 'x' is not a number"):
+        AirfoilTable.load(path)
+    path.write_text('alpha_deg,cl,cd,cm\n' + body + '7,0.7,0.01\n')
+    with pytest.raises(TableError, match=r'bad\.csv: line 15 has 3 cells: expected 4'):
+        AirfoilTable.load(path)
+
+
+def aerodyn_with(tmp_path, old, new):
+    path = write_formats(tmp_path)['dat']
+    path.write_text(path.read_text().replace(old, new))
+    return path
+
+
+@pytest.mark.parametrize('make, message', [
+    (lambda d: aerodyn_with(d, f'{len(ALPHA_DEG)}    NumAlf', '0    NumAlf'),
+     r'table\.dat: NumAlf = 0: at least 5 table rows are needed'),
+    (lambda d: aerodyn_with(d, '0          NumCoords',
+                            '0          NumCoords\n         -1          InCol_Cl'),
+     r'table\.dat: InCol_Cl = -1: expected a column number >= 1'),
+    (lambda d: (d / 'binary.csv').write_bytes(bytes(range(256))) and d / 'binary.csv',
+     r'binary\.csv: not a text table'),
+    (lambda d: (d / 'nul.dat').write_bytes(b'1 NumTabs\0\n') and d / 'nul.dat',
+     r'nul\.dat: not a text table: it holds NUL bytes'),
+    (lambda d: (d / 'one.yaml').write_text(yaml.safe_dump({
+        'mach_range': [0.3], 'polars': [{'alpha_deg': ALPHA_DEG.tolist(),
+                                         'cl': kirchhoff_polar_columns()[0].tolist(),
+                                         'cd': [0.0] * ALPHA_DEG.size,
+                                         'cm': [0.0] * ALPHA_DEG.size}]})) and d / 'one.yaml',
+     r'one\.yaml: mach_range = \[0\.3\]: expected \[low, high\] with 0 <= low < high <= 1'),
+    (lambda d: (d / 'mach.yaml').write_text(yaml.safe_dump({
+        'polars': [{'mach': 'fast', 'alpha_deg': [0, 1, 2, 3, 4], 'cl': [0] * 5,
+                    'cd': [0] * 5, 'cm': [0] * 5}]})) and d / 'mach.yaml',
+     r"mach\.yaml: polar mach = 'fast' is not a number"),
+], ids=('numalf-0', 'incol-negative', 'binary', 'nul-bytes', 'mach-range-one-value',
+        'mach-not-a-number'))
+def test_defect17_14_table_messages_name_the_file_and_the_value(tmp_path, make, message):
+    path = make(tmp_path)
+    with pytest.raises(TableError, match=message):
+        AirfoilTable.load(path)
+
+
+@pytest.mark.parametrize('changes, message', [
+    ({'cl': (30, 1e308)}, r'cl = 1e\+308 at alpha = 9\.0 deg is implausible: '
+                          r'\|cl\| must be <= 10'),
+    ({'cd': (0, -11.0)}, r'cd = -11 at alpha = -20\.0 deg is implausible'),
+    ({'cm': (5, 50.0)}, r'cm = 50 at alpha = -15\.0 deg is implausible'),
+    ({'alpha_deg': (-1, 400.0)}, r'alpha = 400\.0 deg \(row 62\) is outside \[-180, 180\] deg'),
+], ids=('cl-1e308', 'cd', 'cm', 'alpha'))
+def test_defect17_15_implausible_coefficients_are_refused(changes, message):
+    columns = columns_with(**changes)
+    with pytest.raises(TableError, match=message):
+        Polar.from_arrays(columns['alpha_deg'], columns['cl'], columns['cd'], columns['cm'])
+
+
+def test_defect17_15_a_slope_past_the_cn_alpha_limit_is_refused():
+    alpha_deg = np.linspace(-0.05, 0.05, 11)        # C_L = 200 /rad over 0.1 deg
+    cl = 200.0 * np.radians(alpha_deg)
+    with pytest.raises(TableError, match=r'fitted C_N_alpha = 200 /rad over the linear range '
+                                         r'must be > 0 and <= 100'):
+        Polar.from_arrays(alpha_deg, cl, 0 * cl, 0 * cl, None, (-0.05, 0.05))

@@ -28,6 +28,11 @@ OpenFAST AeroDyn airfoil file (``.dat``, the format of AeroDyn 15's
 table (``NumTabs = 1``) follows ``NumAlf``. Its unsteady-aerodynamics block, if
 present, is ignored: everything is derived from the polar.
 
+Plausibility: angles within +-180 deg, every coefficient within +-10 (``COEFFICIENT_LIMIT``)
+and a fitted C_N_alpha of at most 100 /rad; a table outside these is refused, naming
+the value and the limit. Large tables load at numpy speed (a 10^6-row CSV in ~3 s on a
+2-core VM: ``airfoil-ros bench --table``).
+
 Mach validity: several polars cover the Mach range from the first to the last
 (quantities are interpolated linearly in Mach between them). A single polar
 applies at every Mach in ``mach_range`` (default: any Mach) without scaling.
@@ -52,10 +57,12 @@ the model; the same definitions as OpenFAST UnsteadyAero's airfoil inputs):
   them, so that in steady flow it returns the table itself.
 """
 
+from array import array
 from bisect import bisect_right
 from dataclasses import dataclass
 import math
 from pathlib import Path
+import re
 from typing import Optional, Tuple
 import warnings
 
@@ -68,6 +75,13 @@ __all__ = ['AirfoilTable', 'Polar', 'TableError', 'TableWarning', 'ONSET_F']
 ONSET_F = 0.7
 _MIN_POINTS = 5
 _DEFAULT_LINEAR_HALF_WIDTH_DEG = 6.0
+# Plausibility limits of a static 2-D polar: no section reaches |C| = 10 (a flat plate
+# gives C_D ~ 2 at 90 deg, high-lift sections C_L ~ 4-5), angles span one turn at most
+# (AeroDyn tables run -180..180 deg), and a fitted slope above 100 /rad (16 times
+# 2 pi) is the same limit as the ``cn_alpha`` parameter of airloads_node.
+COEFFICIENT_LIMIT = 10.0
+ALPHA_LIMIT_DEG = 180.0
+CN_ALPHA_LIMIT = 100.0
 
 
 class TableError(ParameterError):
@@ -87,6 +101,44 @@ def _finite_array(name, values, mach):
         raise TableError(f'polar at mach = {mach}: {name} must be a 1-D list, '
                          f'got shape {array.shape}')
     return array
+
+
+def _polar_mach(mach):
+    if mach is None:
+        return None
+    try:
+        value = float(mach)
+    except (TypeError, ValueError) as error:
+        raise TableError(f'polar mach = {mach!r} is not a number') from error
+    if not 0.0 <= value <= 1.0:
+        raise TableError(f'polar mach = {value}: expected 0 <= mach <= 1')
+    return value
+
+
+def _check_plausible(alpha_deg, columns, label):
+    worst = int(np.argmax(np.abs(alpha_deg)))
+    if abs(alpha_deg[worst]) > ALPHA_LIMIT_DEG:
+        raise TableError(f'polar at mach = {label}: alpha = {alpha_deg[worst]} deg (row '
+                         f'{worst}) is outside [-{ALPHA_LIMIT_DEG:g}, {ALPHA_LIMIT_DEG:g}] deg')
+    for name, column in columns.items():
+        worst = int(np.argmax(np.abs(column)))
+        if abs(column[worst]) > COEFFICIENT_LIMIT:
+            raise TableError(f'polar at mach = {label}: {name} = {column[worst]:.6g} at alpha '
+                             f'= {alpha_deg[worst]} deg is implausible: |{name}| must be <= '
+                             f'{COEFFICIENT_LIMIT:g}')
+
+
+def _mach_range(mach_range):
+    if mach_range is None:
+        return 0.0, 1.0
+    try:
+        low, high = (float(x) for x in mach_range)
+    except (TypeError, ValueError) as error:
+        raise TableError(f'mach_range = {mach_range!r}: expected [low, high] with '
+                         '0 <= low < high <= 1') from error
+    if not 0.0 <= low < high <= 1.0:
+        raise TableError(f'mach_range = [{low}, {high}]: expected 0 <= low < high <= 1')
+    return low, high
 
 
 @dataclass(frozen=True, eq=False)
@@ -152,6 +204,7 @@ class Polar:
     @classmethod
     def from_arrays(cls, alpha_deg, cl, cd, cm, mach=None, linear_range_deg=None):
         """Validate the columns and derive everything (see the module docstring)."""
+        mach = _polar_mach(mach)
         label = 'unspecified' if mach is None else mach
         alpha_deg = _finite_array('alpha_deg', alpha_deg, label)
         columns = {'cl': _finite_array('cl', cl, label), 'cd': _finite_array('cd', cd, label),
@@ -171,6 +224,7 @@ class Polar:
                 where = f'row {i}' if name == 'alpha_deg' else f'alpha = {alpha_deg[i]} deg'
                 raise TableError(f'polar at mach = {label}: {name} = {column[i]} at {where} '
                                  'is not finite')
+        _check_plausible(alpha_deg, columns, label)
         steps = np.diff(alpha_deg)
         if np.any(steps <= 0):
             i = int(np.argmax(steps <= 0))
@@ -189,9 +243,9 @@ class Polar:
                 f'polar at mach = {label}: the linear range [{low}, {high}] deg holds '
                 f'{np.count_nonzero(inside)} points: at least 3 are needed')
         slope, intercept = np.polyfit(alpha[inside], cn[inside], 1)
-        if not slope > 0:
+        if not 0 < slope <= CN_ALPHA_LIMIT:
             raise TableError(f'polar at mach = {label}: fitted C_N_alpha = {slope:.4g} /rad '
-                             'over the linear range must be > 0')
+                             f'over the linear range must be > 0 and <= {CN_ALPHA_LIMIT:g}')
         alpha0 = -intercept / slope
         linear_rms = float(np.sqrt(np.mean(
             (cn[inside] - slope * (alpha[inside] - alpha0)) ** 2)))
@@ -207,7 +261,7 @@ class Polar:
         kirchhoff = slope * (alpha - alpha0) * ((1.0 + np.sqrt(f)) / 2.0) ** 2
         dcn = cn - kirchhoff
         dcm = cm - (cm0 - cn * (basis @ np.array([k0, k1, k2])))
-        return cls(None if mach is None else float(mach), alpha, cl, cd, cm, cn, cc,
+        return cls(mach, alpha, cl, cd, cm, cn, cc,
                    float(slope), float(alpha0), f, cn1, cn2, cd0, cm0, float(k0), float(k1),
                    float(k2), dcn, dcm, alpha_deg, (float(low), float(high)), linear_rms,
                    cl_alpha)
@@ -298,18 +352,20 @@ def _critical_cn(alpha, cn, f, alpha0, above):
     return math.inf if above else -math.inf
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class MachPolar:
     """The static quantities at one Mach number, as Python floats for the stepper.
 
-    ``alpha`` holds the breakpoints [rad]; ``f``, ``dcn``, ``dcm`` the values there.
+    ``alpha`` holds the breakpoints [rad]; ``f``, ``dcn``, ``dcm`` the values there, as
+    ``array('d')``: indexing gives Python floats (fast scalar stepping, ``bisect`` works
+    on it) at 8 bytes a value, a quarter of a tuple of floats.
     """
 
     mach: float
-    alpha: Tuple[float, ...]
-    f: Tuple[float, ...]
-    dcn: Tuple[float, ...]
-    dcm: Tuple[float, ...]
+    alpha: array
+    f: array
+    dcn: array
+    dcm: array
     cn_alpha: float
     alpha0: float
     cn1: float
@@ -332,6 +388,78 @@ class MachPolar:
         f, dcn, dcm = self.f, self.dcn, self.dcm
         return (f[i - 1] + w * (f[i] - f[i - 1]), dcn[i - 1] + w * (dcn[i] - dcn[i - 1]),
                 dcm[i - 1] + w * (dcm[i] - dcm[i - 1]))
+
+
+def _float_array(values):
+    return array('d', np.ascontiguousarray(values, dtype=float).tobytes())
+
+
+_CSV_OPTION = re.compile(r'[ \t]*#[ \t]*(mach_range|linear_range_deg)[ \t]*:(.*)$')
+
+
+def _refuse_nul(text, path):
+    if '\0' in text:
+        raise TableError(f'{path}: not a text table: it holds NUL bytes')
+
+
+def _read_rows(path, delimiter, comments, skip, max_rows=None):
+    """Return the numeric rows after ``skip`` lines as a 2-D array, None if numpy refuses.
+
+    None means a cell is not a number or the rows differ in length: the caller finds the
+    line and says what is wrong with it.
+    """
+    with warnings.catch_warnings():
+        warnings.simplefilter('ignore', UserWarning)      # "input contained no data"
+        try:
+            data = np.loadtxt(path, dtype=float, delimiter=delimiter, comments=comments,
+                              skiprows=skip, max_rows=max_rows, ndmin=2, encoding='utf-8')
+        except ValueError:
+            return None
+    return data
+
+
+def _numbers(tokens):
+    try:
+        return [float(t) for t in tokens]
+    except ValueError:
+        return None
+
+
+def _csv_row_error(path, header_line, width):
+    """Return the message for the first data line of a CSV table that is not ``width`` numbers."""
+    with open(path, encoding='utf-8') as lines:
+        for number, line in enumerate(lines, 1):
+            stripped = line.split('#')[0].strip()
+            if number <= header_line or not stripped:
+                continue
+            cells = [c.strip() for c in stripped.split(',')]
+            if len(cells) != width:
+                return f'{path}: line {number} has {len(cells)} cells: expected {width}'
+            for cell in cells:
+                if _numbers([cell]) is None:
+                    return f'{path}: line {number}: {cell!r} is not a number'
+    return f'{path}: the rows are not a table of {width} numbers'
+
+
+def _aerodyn_rows(path, start, count):
+    """Read up to ``count`` numeric rows from line ``start`` on, skipping text lines.
+
+    Rows of different lengths are cut to the shortest (AeroDyn's own reader reads the
+    columns it needs).
+    """
+    rows = []
+    with open(path, encoding='utf-8') as lines:
+        for index, line in enumerate(lines):
+            tokens = line.split('!')[0].split()
+            row = _numbers(tokens) if index >= start and tokens else None
+            if row is not None:
+                rows.append(row)
+                if len(rows) == count:
+                    break
+    if not rows:
+        return np.empty((0, 0))
+    width = min(len(r) for r in rows)
+    return np.array([r[:width] for r in rows])
 
 
 _SCALARS = ('cn_alpha', 'alpha0', 'cn1', 'cn2', 'cd0', 'cm0', 'k0', 'k1', 'k2')
@@ -357,9 +485,7 @@ class AirfoilTable:
             raise TableError('an airfoil table needs at least one polar')
         self.name, self.source = str(name), str(source)
         if len(polars) == 1:
-            low, high = (0.0, 1.0) if mach_range is None else (float(x) for x in mach_range)
-            if not 0.0 <= low < high <= 1.0:
-                raise TableError(f'mach_range = [{low}, {high}]: expected 0 <= low < high <= 1')
+            low, high = _mach_range(mach_range)
         else:
             if mach_range is not None:
                 raise TableError('mach_range applies to a single polar only: several polars '
@@ -399,27 +525,37 @@ class AirfoilTable:
 
     @classmethod
     def load(cls, path):
-        """Read a YAML, CSV or OpenFAST AeroDyn airfoil file (see the module docstring)."""
+        """Read a YAML, CSV or OpenFAST AeroDyn airfoil file (see the module docstring).
+
+        Every error is a ``TableError`` whose message starts with the file's path.
+        """
         path = Path(path)
+        suffix = path.suffix.lower()
+        readers = {'.yaml': cls._from_yaml, '.yml': cls._from_yaml, '.csv': cls._from_csv,
+                   '.dat': cls._from_aerodyn, '.txt': cls._from_aerodyn,
+                   '.inp': cls._from_aerodyn}
+        if suffix not in readers:
+            raise TableError(f'{path}: unknown table format {suffix!r}: expected .yaml, .csv '
+                             'or an AeroDyn .dat file')
         try:
-            text = path.read_text()
+            return readers[suffix](path)
         except OSError as error:
             raise TableError(f'cannot read airfoil table {path}: {error}') from error
-        suffix = path.suffix.lower()
-        if suffix in ('.yaml', '.yml'):
-            return cls._from_yaml(text, path)
-        if suffix == '.csv':
-            return cls._from_csv(text, path)
-        if suffix in ('.dat', '.txt', '.inp'):
-            return cls._from_aerodyn(text, path)
-        raise TableError(f'{path}: unknown table format {suffix!r}: expected .yaml, .csv '
-                         'or an AeroDyn .dat file')
+        except UnicodeDecodeError as error:
+            raise TableError(f'{path}: not a text table: byte 0x{error.object[error.start]:02x} '
+                             f'is not UTF-8 ({error.reason})') from error
+        except TableError as error:
+            if str(error).startswith(f'{path}:'):
+                raise
+            raise TableError(f'{path}: {error}') from error
 
     @classmethod
-    def _from_yaml(cls, text, path):
+    def _from_yaml(cls, path):
         import yaml
-        try:
-            data = yaml.safe_load(text)
+        text = path.read_text(encoding='utf-8')
+        _refuse_nul(text, path)
+        try:      # the C loader when PyYAML has it: ~10 times faster on large tables
+            data = yaml.load(text, Loader=getattr(yaml, 'CSafeLoader', yaml.SafeLoader))
         except yaml.YAMLError as error:
             raise TableError(f'{path}: not valid YAML: {error}') from error
         if not isinstance(data, dict) or not isinstance(data.get('polars'), list):
@@ -438,34 +574,30 @@ class AirfoilTable:
                    data.get('source', ''))
 
     @classmethod
-    def _from_csv(cls, text, path):
-        options, rows, header = {}, [], None
-        for number, line in enumerate(text.splitlines(), 1):
-            stripped = line.strip()
-            if not stripped:
-                continue
-            if stripped.startswith('#'):
-                key, _, value = stripped[1:].partition(':')
-                if key.strip() in ('mach_range', 'linear_range_deg') and value.strip():
-                    options[key.strip()] = value.replace(',', ' ').split()
-                continue
-            cells = [c.strip() for c in stripped.split(',')]
-            if header is None:
-                header = [c.lower() for c in cells]
-                missing = [k for k in ('alpha_deg', 'cl', 'cd', 'cm') if k not in header]
-                if missing:
-                    raise TableError(f'{path}: header line {number} lacks {", ".join(missing)}')
-                continue
-            if len(cells) != len(header):
-                raise TableError(f'{path}: line {number} has {len(cells)} cells: '
-                                 f'expected {len(header)}')
-            try:
-                rows.append([float(c) for c in cells])
-            except ValueError as error:
-                raise TableError(f'{path}: line {number}: {error}') from error
+    def _from_csv(cls, path):
+        # One pass streams the lines for the header and the option comments; numpy's C
+        # reader parses the rows (no Python object per cell, the text never held whole);
+        # only a file it refuses is walked again, for the message naming the line.
+        options, header, header_line = {}, None, 0
+        with open(path, encoding='utf-8') as lines:
+            for number, line in enumerate(lines, 1):
+                _refuse_nul(line, path)
+                if '#' in line:
+                    option = _CSV_OPTION.match(line)
+                    if option and option.group(2).strip():
+                        options[option.group(1)] = option.group(2).replace(',', ' ').split()
+                stripped = line.strip()
+                if header is None and stripped and not stripped.startswith('#'):
+                    header = [c.strip().lower() for c in stripped.split(',')]
+                    header_line = number
         if header is None:
             raise TableError(f'{path}: no header line')
-        data = np.array(rows, dtype=float).reshape(-1, len(header))
+        missing = [k for k in ('alpha_deg', 'cl', 'cd', 'cm') if k not in header]
+        if missing:
+            raise TableError(f'{path}: header line {header_line} lacks {", ".join(missing)}')
+        data = _read_rows(path, delimiter=',', comments='#', skip=header_line)
+        if data is None or data.shape[1] != len(header):
+            raise TableError(_csv_row_error(path, header_line, len(header)))
         column = {name: data[:, i] for i, name in enumerate(header)}
         groups = [(None, np.arange(len(data)))]
         if 'mach' in column:
@@ -478,15 +610,19 @@ class AirfoilTable:
         return cls(polars, options.get('mach_range'), path.stem, '')
 
     @classmethod
-    def _from_aerodyn(cls, text, path):
-        keys, lines = {}, text.splitlines()
-        table_start = None
-        for index, line in enumerate(lines):
-            tokens = line.split()
-            if len(tokens) >= 2 and not tokens[0].startswith('!'):
-                keys.setdefault(tokens[1], tokens[0])
-                if tokens[1] == 'NumAlf':
-                    table_start = index + 1
+    def _from_aerodyn(cls, path):
+        keys, table_start, first_row = {}, None, None
+        with open(path, encoding='utf-8') as lines:
+            for index, line in enumerate(lines):
+                _refuse_nul(line, path)
+                tokens = line.split('!')[0].split() if table_start is not None else line.split()
+                if table_start is None:
+                    if len(tokens) >= 2 and not tokens[0].startswith('!'):
+                        keys.setdefault(tokens[1], tokens[0])
+                        if tokens[1] == 'NumAlf':
+                            table_start = index + 1
+                elif tokens and _numbers(tokens) is not None:
+                    first_row = index
                     break
         if table_start is None:
             raise TableError(f'{path}: no NumAlf line: not an AeroDyn airfoil file')
@@ -500,21 +636,21 @@ class AirfoilTable:
                        in (('Alfa', 1), ('Cl', 2), ('Cd', 3), ('Cm', 4))}
         except ValueError as error:
             raise TableError(f'{path}: bad header value: {error}') from error
-        rows = []
-        for line in lines[table_start:]:
-            tokens = line.split('!')[0].split()
-            if not tokens:
-                continue
-            try:
-                rows.append([float(t) for t in tokens])
-            except ValueError:
-                continue          # the column-name and unit lines
-            if len(rows) == count:
-                break
-        if len(rows) != count:
-            raise TableError(f'{path}: NumAlf = {count} but {len(rows)} table rows follow')
-        width = min(len(r) for r in rows)
-        data = np.array([r[:width] for r in rows])
+        if count < _MIN_POINTS:
+            raise TableError(f'{path}: NumAlf = {count}: at least {_MIN_POINTS} table rows '
+                             'are needed')
+        for name, index in columns.items():
+            lowest = 0 if name == 'Cm' else 1
+            if index < lowest:
+                raise TableError(f'{path}: InCol_{name} = {index}: expected a column number '
+                                 f'>= {lowest}')
+        data = None if first_row is None else _read_rows(path, delimiter=None, comments='!',
+                                                         skip=first_row, max_rows=count)
+        if data is None:      # ragged rows or text lines inside the table: row by row
+            data = _aerodyn_rows(path, table_start, count)
+        if len(data) != count:
+            raise TableError(f'{path}: NumAlf = {count} but {len(data)} table rows follow')
+        width = data.shape[1]
 
         def col(name):
             index = columns[name]
@@ -560,11 +696,11 @@ class AirfoilTable:
         def blend(name):
             low = np.interp(grid, a.alpha, getattr(a, name))
             high = np.interp(grid, b.alpha, getattr(b, name))
-            return tuple(float(x) for x in low + w * (high - low))
+            return _float_array(low + w * (high - low))
 
         scalars = {name: getattr(a, name) + w * (getattr(b, name) - getattr(a, name))
                    if i != j else getattr(a, name) for name in _SCALARS}
-        polar = MachPolar(float(mach), tuple(float(x) for x in grid), blend('f'),
+        polar = MachPolar(float(mach), _float_array(grid), blend('f'),
                           blend('dcn'), blend('dcm'), **scalars)
         self._cache_key, self._cache = mach, polar
         return polar
