@@ -5,11 +5,13 @@
 A tick loop runs on an absolute schedule ``t_k = t_0 + k T``: it sleeps to a
 little before each deadline, spins to it, and when it wakes more than a period
 late it skips to the newest due tick and reports how many it missed, so that a
-model advanced by the skipped periods stays on the clock.
+model advanced by the skipped periods stays on the clock. A catch-up longer
+than a bound is a ``ClockJump``: not stepped period by period, but reported.
 """
 
 import ctypes
 import ctypes.util
+from dataclasses import dataclass
 import os
 import time
 
@@ -110,13 +112,52 @@ class TickSchedule:
         self.start_ns = current - self.index * self.period_ns
 
 
+@dataclass(frozen=True)
+class ClockJump:
+    """A clock step the tick source does not catch up period by period.
+
+    Forward (a stall or a /clock jump longer than ``max_catch_up``): the grid goes
+    on from the newest due tick and the ``skipped`` instants between are not
+    stepped; backward (/clock set back): the grid restarts at the new time.
+    """
+
+    from_ns: int        # the last tick before the jump [ns]
+    to_ns: int          # the first tick after it [ns]
+    skipped: int        # instants of the grid not stepped (0 backwards)
+
+    @property
+    def seconds(self):
+        """Size of the jump [s] (negative backwards)."""
+        return (self.to_ns - self.from_ns) * 1e-9
+
+    def text(self):
+        """e.g. ``clock jumped +3600 s: 3 600 000 instants skipped``."""
+        if self.to_ns < self.from_ns:
+            return (f'clock jumped {self.seconds:+.6g} s (back): the tick grid restarts '
+                    f'at {self.to_ns * 1e-9:.6f} s')
+        return (f'clock jumped {self.seconds:+.6g} s: '
+                f'{self.skipped:,} instants skipped'.replace(',', ' '))
+
+
+def bound_catch_up(periods, period_ns, tick_ns, max_catch_up_ns):
+    """Bound a late tick's catch-up: beyond ``max_catch_up_ns`` it steps one period.
+
+    Returns (periods, jump): the periods the tick steps and the ``ClockJump``
+    (None when the ``periods - 1`` missed ones are within the bound).
+    """
+    if (periods - 1) * period_ns <= max_catch_up_ns:
+        return periods, None
+    return 1, ClockJump(tick_ns - periods * period_ns, tick_ns, periods - 1)
+
+
 class ClockGrid:
     """Ticks on a clock that a timer samples (ROS time, which follows /clock in sim time).
 
     The tick index comes from the clock reading, so a clock jump of several
     periods is one multi-period tick. ``restart(origin_ns)`` keeps the grid
     across a rate change: the next tick is one new period after ``origin_ns``;
-    without an origin the first reading is tick 1.
+    without an origin the first reading is tick 1. A reading before the last
+    tick (the clock went back) restarts the grid there.
     """
 
     def __init__(self):
@@ -127,29 +168,46 @@ class ClockGrid:
         self.origin_ns, self.index = origin_ns, 0
 
     def due(self, now_ns, period_ns):
-        """Return (periods, tick_ns) of the newest tick due at ``now_ns``, or None."""
+        """Return (periods, tick_ns, jump) of the newest tick due at ``now_ns``, or None.
+
+        ``jump`` is the backward ``ClockJump`` when the clock went back (the tick
+        is then at ``now_ns``, one period), else None.
+        """
+        jump = None
+        if self.origin_ns is not None and now_ns < self.origin_ns + self.index * period_ns:
+            last = self.origin_ns + self.index * period_ns
+            jump = ClockJump(last, now_ns, 0)
+            self.origin_ns = None
         if self.origin_ns is None:
             self.origin_ns, self.index = now_ns - period_ns, 0
         due = (now_ns - self.origin_ns) // period_ns
         if due <= self.index:
             return None
         periods, self.index = due - self.index, due
-        return periods, self.origin_ns + due * period_ns
+        return periods, self.origin_ns + due * period_ns, jump
 
 
-def run_schedule(period_ns, stop, wake_early_ns, tick, tick_time_ns):
+def run_schedule(period_ns, stop, wake_early_ns, tick, tick_time_ns, max_catch_up_ns=None,
+                 on_jump=None):
     """Run ``tick`` on an absolute ``TickSchedule`` until ``stop`` is set.
 
     ``tick(periods, lateness_ns, tick_ns)`` returns a new period [ns] or None;
     ``tick_time_ns(monotonic_ns)`` maps a scheduled tick to the caller's clock;
-    ``wake_early_ns()`` is read before each sleep (it may change at run time).
+    ``wake_early_ns()`` is read before each sleep (it may change at run time), so
+    is ``max_catch_up_ns()`` (None: no bound): a wake-up later than that steps
+    one period and ``on_jump(ClockJump)`` is called first.
     """
     schedule = TickSchedule(period_ns, time.monotonic_ns())
     while not stop.is_set():
         schedule.wait(wake_early_ns())
         periods, lateness = schedule.advance(time.monotonic_ns())
-        new_period = tick(periods, lateness, tick_time_ns(
-            schedule.start_ns + schedule.index * schedule.period_ns))
+        tick_ns = tick_time_ns(schedule.start_ns + schedule.index * schedule.period_ns)
+        if max_catch_up_ns is not None:
+            periods, jump = bound_catch_up(periods, schedule.period_ns, tick_ns,
+                                           max_catch_up_ns())
+            if jump is not None and on_jump is not None:
+                on_jump(jump)
+        new_period = tick(periods, lateness, tick_ns)
         if new_period:
             schedule.retime(new_period, time.monotonic_ns())
 

@@ -9,7 +9,7 @@ from airfoil_ros.motion import (
     build_motion, CsvMotion, omega_from_reduced_frequency, PitchOscillation, Ramp,
     RotorSection,
 )
-from airfoil_ros.nodes.motion_node import MOTION_PARAMETERS
+from airfoil_ros.nodes.motion_node import motion_defaults
 import numpy as np
 import pytest
 
@@ -17,7 +17,7 @@ CHORD, A = 0.3, 340.3
 
 
 def _values(**changes):
-    values = {name: default for name, (default, _, _) in MOTION_PARAMETERS.items()}
+    values = motion_defaults()
     values.update(changes)
     return values
 
@@ -118,12 +118,14 @@ def test_joint_motion_gives_the_motion_back_through_the_kinematics(kind):
     ('motion', 'spin', "motion = 'spin' is not one of: pitch, plunge, ramp"),
     ('output', 'udp', "output = 'udp' is not one of: topics, stamped, joint_states, all"),
     ('qos', 'fast', "qos = 'fast' is not one of: reliable, sensor_data"),
-    ('rate_hz', 0.0, r'rate_hz = 0.0: expected a number of Hz in \[0.1, 10000\]'),
-), ids=('motion', 'output', 'qos', 'rate'))
+    ('rate_hz', 0.0, r'rate_hz = 0.0 is outside \[0.1, 10000.0\]'),
+    ('realtime_priority', 100, r'realtime_priority = 100 is outside \[0, 99\]'),
+    ('harmonics', [3.0, 'x', 0.0], r"harmonics = \[3.0, 'x', 0.0\]: expected a list of numbers"),
+), ids=('motion', 'output', 'qos', 'rate', 'priority', 'harmonics'))
 def test_motion_node_parameters_name_the_accepted_values(name, value, pattern):
-    from airfoil_ros.nodes.motion_node import check_motion_values
+    from airfoil_ros.nodes.motion_node import motion_config
     with pytest.raises(ValueError, match=pattern):
-        check_motion_values(_values(**{name: value}))
+        motion_config(_values(**{name: value}))
 
 
 def test_motion_node_changes_its_motion_at_run_time_and_refuses_bad_values():
@@ -137,7 +139,8 @@ def test_motion_node_changes_its_motion_at_run_time_and_refuses_bad_values():
         assert node.set_parameters([Parameter('alpha_amplitude', value=0.2)])[0].successful
         assert node.motion.amplitude == 0.2
         assert node.set_parameters([Parameter('rate_hz', value=500.0)])[0].successful
-        assert node._new_timing.period_ns == 2_000_000        # from the next tick on
+        assert node._new_rate == 500.0                         # from the next tick on
+        assert node.config.period_ns == 1_000_000
         refused = node.set_parameters([Parameter('motion', value='spin')])[0]
         assert not refused.successful and 'is not one of: pitch' in refused.reason
         fixed = node.set_parameters([Parameter('output', value='all')])[0]

@@ -7,8 +7,8 @@ import math
 import re
 
 from airfoil_ros.model.loads import dynamic_pressure, section_wrench
-from airfoil_ros.nodes.common import widen
 from airfoil_ros.nodes.diagnostics import assess, ERROR, OK, WARN, Window
+from airfoil_ros.nodes.parameter_spec import widen
 from airfoil_ros.nodes.parameters import (
     defaults, input_error, node_config, ParameterError, PARAMETERS,
 )

@@ -64,9 +64,9 @@ def test_bare_loop_reports_every_tick():
 
 def test_clock_grid_counts_periods_from_the_clock_and_keeps_the_grid_on_restart():
     grid = ClockGrid()
-    assert grid.due(5_000, 1_000) == (1, 5_000)        # the first reading is tick 1
+    assert grid.due(5_000, 1_000) == (1, 5_000, None)  # the first reading is tick 1
     assert grid.due(5_999, 1_000) is None               # not yet due
-    assert grid.due(9_500, 1_000) == (4, 9_000)         # a clock jump: one 4-period tick
+    assert grid.due(9_500, 1_000) == (4, 9_000, None)   # a clock jump: one 4-period tick
     grid.restart(9_000)                                 # new period from the last tick
     assert grid.due(9_400, 500) is None
-    assert grid.due(10_000, 500) == (2, 10_000)
+    assert grid.due(10_000, 500) == (2, 10_000, None)

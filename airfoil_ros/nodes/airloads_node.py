@@ -14,71 +14,45 @@ see ``model.loads``).
 
 import math
 import sys
-import threading
 import time
 
-from airfoil_ros.bag.record import (
-    AIRLOADS_FIELDS, airloads_message, log_topics, run_metadata, wrench_message,
-)
+from airfoil_ros.bag.record import airloads_message, log_topics, run_metadata, wrench_message
 from airfoil_ros.bag.writer import BagWriter
+from airfoil_ros.interface import (
+    AIRLOADS_FIELDS, AIRLOADS_TOPIC, CLOCK_JUMPS_KEY, INSTANTS_SKIPPED_KEY, LOAD_TOPICS,
+    RESET_SERVICE, SERVICE_QUEUE, set_stamp, STALL_FIELDS, TICK_SOURCE_KEY, WRENCH_TOPIC,
+)
 from airfoil_ros.model import ModelInputError
 from airfoil_ros.model.loads import section_wrench
-from airfoil_ros.model.stall import build_model, STALL_FIELDS
-from airfoil_ros.nodes.common import (
-    build_executor, build_qos, declare_typed, FixedRateTicking, parameter_type, run_node,
-    spin_until_stopped, widen_on_set,
-)
+from airfoil_ros.model.stall import build_model
+from airfoil_ros.nodes.common import build_executor, build_qos, run_node, spin_until_stopped
 from airfoil_ros.nodes.diagnostics import NodeDiagnostics
 from airfoil_ros.nodes.input_subscriptions import InputSubscriptions
-from airfoil_ros.nodes.parameters import node_config, ParameterError, PARAMETERS
-from airfoil_ros.timing import (
-    ClockGrid, Histogram, set_fifo_priority, set_timer_slack,
-)
+from airfoil_ros.nodes.parameter_spec import ParameterTable
+from airfoil_ros.nodes.parameters import node_config, PARAMETERS
+from airfoil_ros.nodes.rate_limited_log import RateLimitedLog
+from airfoil_ros.nodes.ticker import Ticker
+from airfoil_ros.timing import Histogram
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import WrenchStamped
-from rcl_interfaces.msg import (
-    FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult,
-)
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
 from std_srvs.srv import Trigger
 
-LOADS = ('cn', 'cm', 'cc', 'cd')
-# ~/reset requests a burst may queue before the oldest are dropped (rclpy's default
-# depth 10 answered 10 of a burst of 1000 calls); a client sending bursts sizes its own.
-RESET_QUEUE = 1000
+# ~/reset requests a burst may queue before the oldest are dropped.
+RESET_QUEUE = SERVICE_QUEUE
 
 
-def _descriptor(spec):
-    descriptor = ParameterDescriptor(description=spec.description, read_only=spec.read_only)
-    if spec.table:
-        descriptor.additional_constraints = ('empty, or [mach, value, ...] with at least two '
-                                             'pairs, Mach strictly increasing')
-    elif spec.low is not None and isinstance(spec.default, int):
-        descriptor.integer_range = [IntegerRange(from_value=int(spec.low),
-                                                 to_value=int(spec.high), step=1)]
-    elif spec.low is not None:
-        descriptor.floating_point_range = [FloatingPointRange(from_value=float(spec.low),
-                                                              to_value=float(spec.high))]
-    if spec.choices:
-        descriptor.additional_constraints = 'one of: ' + ', '.join(spec.choices)
-    return descriptor
-
-
-class AirloadsNode(FixedRateTicking, Node):
+class AirloadsNode(Node):
     """Fixed-rate Leishman-Nguyen airloads from alpha, q and Mach topics."""
 
     def __init__(self, **kwargs):
         super().__init__('airloads_node', **kwargs)
-        types = {spec.name: parameter_type(spec.default, spec.table) for spec in PARAMETERS}
-        declare_typed(self, [(spec.name, spec.default, types[spec.name], _descriptor(spec))
-                             for spec in PARAMETERS])
-        self.config = node_config(self._parameter_values())
-        widen_on_set(self, types)
-        self.add_on_set_parameters_callback(self._validate_parameters)
-        self.add_post_set_parameters_callback(self._apply_parameters)
+        self.parameters = ParameterTable(self, PARAMETERS, node_config)
+        self.config = self.parameters.config
+        self.parameters.on_change(self._apply_parameters)
         self._model = build_model(self.config.airfoil, 1.0 / self.config.rate_hz,
                                   self.config.initial, self.config.stall)
         stall = self.config.stall is not None   # stall_table is fixed at start-up
@@ -92,23 +66,24 @@ class AirloadsNode(FixedRateTicking, Node):
         self._lateness_window, self._lateness_spare = Histogram(), Histogram()
         self._latency_total = Histogram()
         self._last_tick_ns = 0
-        self._stop = threading.Event()
-        self._thread = None
-        self._timer = None
-        self._grid = ClockGrid()
         self._log = None
-        self._realtime_notes = []
+        # Every warning or error of the tick and input paths goes through this limit.
+        self.limited_log = RateLimitedLog(self.get_logger())
+        self._ticker = Ticker(
+            self, self._tick, self.config.period_ns,
+            use_thread=self.parameters.value('tick_source') == 'thread',
+            name='airloads_ticks', wake_early_ns=lambda: self.config.wake_early_us * 1000,
+            max_catch_up_s=self.config.max_catch_up,
+            realtime_priority=self.parameters.value('realtime_priority'),
+            on_jump=self._on_clock_jump)
+        # The ticks' clock, on which input receive times are taken.
+        self.tick_clock_ns = self._ticker.clock_ns
 
     # --- set-up -----------------------------------------------------------------------
 
     def parameter_values(self):
         """Every parameter's current value, by name."""
-        return self._parameter_values()
-
-    def _parameter_values(self, overrides=()):
-        values = {spec.name: self.get_parameter(spec.name).value for spec in PARAMETERS}
-        values.update({p.name: p.value for p in overrides})
-        return values
+        return self.parameters.values()
 
     def start(self, qos, output_qos=None):
         """Create topics, services and the tick source; start ticking.
@@ -116,34 +91,25 @@ class AirloadsNode(FixedRateTicking, Node):
         ``qos`` is that of the inputs, ``output_qos`` that of the loads (default: ``qos``).
         """
         output_qos = qos if output_qos is None else output_qos
-        sim_time = self.get_parameter('use_sim_time').value
-        thread = self.get_parameter('tick_source').value == 'thread' and not sim_time
-        # The tick thread's clock: ROS time at start plus monotonic time since.
-        self._clock_origin = (self.get_clock().now().nanoseconds, time.monotonic_ns())
-        self.tick_clock_ns = (self._thread_clock_ns if thread
-                              else lambda: self.get_clock().now().nanoseconds)
         self._inputs = InputSubscriptions(self, qos)
-        self._airloads_pub = self.create_publisher(JointState, 'airloads', output_qos)
-        self._load_pubs = [self.create_publisher(Float64, name, output_qos) for name in LOADS]
-        self._wrench_pub = self.create_publisher(WrenchStamped, 'wrench', output_qos)
+        self._airloads_pub = self.create_publisher(JointState, AIRLOADS_TOPIC, output_qos)
+        self._load_pubs = [self.create_publisher(Float64, name, output_qos)
+                           for name in LOAD_TOPICS]
+        self._wrench_pub = self.create_publisher(WrenchStamped, WRENCH_TOPIC, output_qos)
         self._wrench = wrench_message()
-        self.diagnostics = NodeDiagnostics(self, self.get_parameter('diagnostics_period').value,
-                                           self.get_parameter('hardware_id').value)
+        self.diagnostics = NodeDiagnostics(self, self.parameters.value('diagnostics_period'),
+                                           self.parameters.value('hardware_id'))
         self._diagnostics_pub = self.diagnostics.publisher
-        self.create_service(Trigger, '~/reset', self._on_reset, qos_profile=QoSProfile(
+        self.create_service(Trigger, RESET_SERVICE, self._on_reset, qos_profile=QoSProfile(
             depth=RESET_QUEUE, reliability=ReliabilityPolicy.RELIABLE))
         self._message = airloads_message(0, (), self._fields)
         self._open_log(output_qos)
         self._scalar = Float64()
-        if thread:
-            self._thread = threading.Thread(target=self._run_tick_thread, daemon=True,
-                                            name='airloads_ticks')
-            self._thread.start()
-        else:
-            self._start_timer()
+        self._ticker.start()
+        sim_time = self.get_parameter('use_sim_time').value
         self.get_logger().info(
             f'stepping at {self.config.rate_hz:g} Hz '
-            f"({'ROS timer' if self._thread is None else 'tick thread'}"
+            f"({'ROS timer' if self._ticker.source == 'timer' else 'tick thread'}"
             f"{', sim time' if sim_time else ''}); waiting for inputs")
 
     def _open_log(self, qos):
@@ -173,28 +139,14 @@ class AirloadsNode(FixedRateTicking, Node):
         """Record what a replay needs: model parameters, rate, initial condition."""
         self._log.put_metadata('airfoil_ros', run_metadata(
             self.config.airfoil, self.config.rate_hz, self.config.initial,
-            self.config.q_source, self._parameter_values(), tick_ns or 0, self.config.stall))
+            self.config.q_source, self.parameters.values(), tick_ns or 0, self.config.stall))
 
     # --- parameters -------------------------------------------------------------------
 
-    def _validate_parameters(self, parameters):
-        # Whatever a client sends is answered: refused with a reason, never raised.
-        for parameter in parameters:
-            if parameter.name == 'use_sim_time' and (
-                    parameter.value != self.get_parameter('use_sim_time').value):
-                return SetParametersResult(successful=False, reason=(
-                    'use_sim_time is fixed at start-up (it selects the tick source): '
-                    'restart the node with -p use_sim_time:=...'))
-        try:
-            node_config(self._parameter_values(parameters))
-        except (ParameterError, TypeError, ValueError, OverflowError) as error:
-            return SetParametersResult(successful=False, reason=str(error))
-        return SetParametersResult(successful=True)
-
-    def _apply_parameters(self, parameters):
+    def _apply_parameters(self, config):
         # Runs in the executor; the tick source picks the new configuration up at
         # its next tick.
-        self._pending_config = node_config(self._parameter_values())
+        self._pending_config = config
 
     def _on_reset(self, request, response):
         self._reset_requested = True
@@ -220,6 +172,7 @@ class AirloadsNode(FixedRateTicking, Node):
             except ModelInputError:      # last Mach outside the new range: start over
                 self._model.reset()
         self.config = config
+        self._ticker.max_catch_up_ns = round(config.max_catch_up * 1e9)
         self._inputs.configure(config)
         if self._log is not None:
             self._log_configuration(tick_ns)
@@ -229,40 +182,22 @@ class AirloadsNode(FixedRateTicking, Node):
 
     # --- ticking ----------------------------------------------------------------------
 
-    def _run_tick_thread(self):
-        notes = self._realtime_notes
-        error = set_timer_slack(1)
-        notes.append('timer slack 1 ns' if error is None else f'timer slack not set: {error}')
-        priority = self.get_parameter('realtime_priority').value
-        if priority:
-            error = set_fifo_priority(priority)
-            notes.append(f'SCHED_FIFO {priority}' if error is None
-                         else f'SCHED_FIFO {priority} refused ({error}): normal scheduling')
-        for note in notes:
-            self.get_logger().info(f'tick thread: {note}')
-        # A thread woken from sleep must get the GIL back quickly.
-        sys.setswitchinterval(1e-4)
-        ros_start, mono_start = self._clock_origin
-        self._run_schedule(ros_start, mono_start)
-
-    def _thread_clock_ns(self):
-        ros_start, mono_start = self._clock_origin
-        return ros_start + time.monotonic_ns() - mono_start
-
     def prioritize_executor_thread(self):
-        """With ``realtime_priority`` P, run the calling (executor) thread at FIFO P - 1.
+        """With ``realtime_priority`` P, run the calling (executor) thread at FIFO P - 1."""
+        self._ticker.prioritize_caller()
 
-        The tick thread needs the GIL after every sleep; an executor thread that
-        holds it must not be preempted by ordinary processes meanwhile (priority
-        inversion through the GIL).
+    def _on_clock_jump(self, jump):
+        """Hold the state over a jump beyond ``max_catch_up``: the next step is one period.
+
+        The inputs forget their last instant and derivative, so that the step
+        after the jump spans one period from the held state; the log records the
+        jump (``airfoil_ros.clock_jump``) for replay.
         """
-        priority = self.get_parameter('realtime_priority').value
-        if priority > 1:
-            error = set_fifo_priority(priority - 1)
-            note = (f'executor thread SCHED_FIFO {priority - 1}' if error is None
-                    else f'executor thread SCHED_FIFO refused ({error})')
-            self._realtime_notes.append(note)
-            self.get_logger().info(note)
+        self._inputs.reset()
+        if self._log is not None:
+            self._log.put_metadata('airfoil_ros.clock_jump', {
+                'from_ns': str(jump.from_ns), 'tick_ns': str(jump.to_ns),
+                'skipped': str(jump.skipped)})
 
     def _tick(self, periods, lateness_ns, tick_ns):
         """Advance the model ``periods`` periods and publish; return a new period or None."""
@@ -310,38 +245,37 @@ class AirloadsNode(FixedRateTicking, Node):
         except ModelInputError as error:    # held inputs left a changed valid range
             counts['step_errors'] += 1
             self.last_step_error = f'step rejected: {error}'
-            self.get_logger().error(self.last_step_error, throttle_duration_sec=1.0)
+            self.limited_log.error('step_rejected', self.last_step_error)
             return
         self.last_step_error = None            # stepping again: the reason is gone
         if not all(map(math.isfinite, (cn, cm, cc, cd, *self._model.state.z))):
             self._model.state = good_state     # never publish nor keep a poisoned state
             counts['states_restored'] += 1
-            self.get_logger().error(
+            self.limited_log.error('state_restored', lambda: (
                 f'non-finite model state after alpha = {alpha!r}, q = {q!r}, mach = {mach!r}: '
-                'restored the last good state', throttle_duration_sec=1.0)
+                'restored the last good state'))
             return
         stall = self.config.stall
         if stall is None and abs(alpha) > self.config.alpha_attached_max:
             counts['alpha_beyond_attached'] += 1
-            self.get_logger().warn(
+            self.limited_log.warn('alpha_beyond_attached', lambda: (
                 f'|alpha| = {abs(alpha):.4f} rad exceeds alpha_attached_max = '
-                f'{self.config.alpha_attached_max:.4f} rad: attached-flow model, no stall',
-                throttle_duration_sec=5.0)
+                f'{self.config.alpha_attached_max:.4f} rad: attached-flow model, no stall'))
         values = (alpha, q, mach, cn, cm, cc, cd)
         if stall is not None:
             values += self._model.extra_values
             if not stall.table.covers(alpha):
                 counts['alpha_beyond_attached'] += 1
                 low, high = stall.table.alpha_range
-                self.get_logger().warn(
+                self.limited_log.warn('alpha_beyond_table', lambda: (
                     f'alpha = {alpha:.4f} rad is beyond the table [{low:.4f}, {high:.4f}] rad: '
-                    'its end values are held', throttle_duration_sec=5.0)
+                    'its end values are held'))
         if self._log is not None:             # every step is logged, published or not
             self._log.put(self._log_airloads_topic, tick_ns, (stamp_ns, values))
         if self._inputs.stale and self.config.stale_policy == 'stop':
             return
         message = self._message
-        message.header.stamp.sec, message.header.stamp.nanosec = divmod(stamp_ns, 1_000_000_000)
+        set_stamp(message.header.stamp, stamp_ns)
         message.position = values
         self._airloads_pub.publish(message)
         if self.config.publish_separate:
@@ -357,7 +291,7 @@ class AirloadsNode(FixedRateTicking, Node):
 
     def _publish_wrench(self, stamp_ns, wrench):
         message = self._wrench
-        message.header.stamp.sec, message.header.stamp.nanosec = divmod(stamp_ns, 1_000_000_000)
+        set_stamp(message.header.stamp, stamp_ns)
         force, torque = message.wrench.force, message.wrench.torque
         force.x, force.y, force.z, torque.x, torque.y, torque.z = wrench
         self._wrench_pub.publish(message)
@@ -373,6 +307,8 @@ class AirloadsNode(FixedRateTicking, Node):
             'ticks': self._counts['ticks'], 'missed_ticks': self._counts['missed'],
             'miss_events': self._counts['late_events'],
             'published': self._counts['published'],
+            CLOCK_JUMPS_KEY: self._ticker.jump_count,
+            INSTANTS_SKIPPED_KEY: self._ticker.skipped_total,
             'lateness_p50_us': total.percentile_us(50),
             'lateness_p99_us': total.percentile_us(99),
             'lateness_max_us': total.max_ns / 1000,
@@ -388,8 +324,8 @@ class AirloadsNode(FixedRateTicking, Node):
             'tick_lateness_p50_us': window.percentile_us(50),
             'tick_lateness_p99_us': window.percentile_us(99),
             'tick_lateness_max_us': window.max_ns / 1000,
-            'tick_source': 'thread' if self._thread is not None else 'timer',
-            'realtime': '; '.join(self._realtime_notes) or 'n/a',
+            TICK_SOURCE_KEY: self._ticker.source,
+            'realtime': '; '.join(self._ticker.notes) or 'n/a',
             'mach_range': '{:g} .. {:g}'.format(*self.config.airfoil.mach_range),
             'alpha_beyond_attached_ticks': self._counts['alpha_beyond_attached'],
             'step_errors': self._counts['step_errors'],
@@ -407,17 +343,18 @@ class AirloadsNode(FixedRateTicking, Node):
 
     def destroy_node(self):
         """Stop ticking, report the whole-run timing, then destroy the node."""
-        self._stop.set()
-        if self._thread is not None:
-            self._thread.join(timeout=2.0)
+        self._ticker.stop()
         if self._log is not None:
             self._log.close()
         text = 'run summary: ' + ', '.join(
             f'{key} {value:.0f}' if isinstance(value, float) else f'{key} {value}'
             for key, value in self.timing_summary().items())
         if self.context.ok():
+            self.limited_log.flush()
             self.get_logger().info(text)
         else:                              # after SIGINT/SIGTERM /rosout is gone
+            self.limited_log.flush(lambda level, line: print(
+                f'[{level.upper()}] [{self.get_name()}]: {line}', file=sys.stderr))
             print(f'[INFO] [{self.get_name()}]: {text}', file=sys.stderr)
         return super().destroy_node()
 

@@ -1,20 +1,20 @@
 # Copyright 2026 airfoil_ros developers
 # SPDX-License-Identifier: Apache-2.0
-"""QoS, executor, typed parameters, start-up errors, spin and shutdown shared by the nodes."""
+"""QoS, executor, start-up errors, spin and shutdown shared by the nodes.
 
-import array
+A node's parameters come from ``parameter_spec``, its ticks from ``ticker``.
+"""
+
 import signal
 import sys
 import threading
 
-from airfoil_ros.timing import run_schedule
 import rclpy
 from rclpy._rclpy_pybind11 import RCLError
 from rclpy.exceptions import (
     InvalidParameterTypeException, InvalidParameterValueException, ParameterException,
 )
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
-from rclpy.parameter import Parameter
 from rclpy.qos import qos_profile_sensor_data, QoSProfile, ReliabilityPolicy
 
 RELIABILITY = {'reliable': ReliabilityPolicy.RELIABLE,
@@ -59,87 +59,6 @@ def build_executor(kind):
         from rclpy.experimental import EventsExecutor
         return EventsExecutor()
     return SingleThreadedExecutor()
-
-
-# --- typed parameters -------------------------------------------------------------------
-
-_TYPE_NAMES = {
-    Parameter.Type.BOOL: 'a bool (true or false)', Parameter.Type.INTEGER: 'an integer',
-    Parameter.Type.DOUBLE: 'a number (double)', Parameter.Type.STRING: 'a string',
-    Parameter.Type.DOUBLE_ARRAY: 'a list of numbers (double array)',
-}
-
-
-def parameter_type(default, is_array=False):
-    """Return the ROS parameter type of a default value (``is_array``: a double array)."""
-    if is_array:
-        return Parameter.Type.DOUBLE_ARRAY
-    return Parameter.Type.from_parameter_value(default)
-
-
-def widen(parameter, expected):
-    """Convert ``parameter`` to the ``expected`` type where no information is lost.
-
-    An integer becomes a double, an integer array (or an empty array of any
-    type, or the no-value rcl's YAML parser makes of ``[]``) a double array;
-    anything else is returned unchanged.
-    """
-    value = parameter.value
-    if expected == Parameter.Type.DOUBLE_ARRAY and parameter.type_ == Parameter.Type.NOT_SET:
-        return Parameter(parameter.name, expected, [])
-    if expected == Parameter.Type.DOUBLE and parameter.type_ == Parameter.Type.INTEGER:
-        return Parameter(parameter.name, expected, float(value))
-    if expected == Parameter.Type.DOUBLE_ARRAY and parameter.type_ != expected and (
-            parameter.type_ == Parameter.Type.INTEGER_ARRAY or (
-                isinstance(value, (list, tuple, array.array)) and len(value) == 0)):
-        return Parameter(parameter.name, expected, [float(v) for v in value])
-    return parameter
-
-
-def declare_typed(node, declarations):
-    """Declare statically typed parameters, widening and checking the start-up overrides.
-
-    Parameters
-    ----------
-    node : rclpy.node.Node
-    declarations : iterable of (name, default, Parameter.Type, ParameterDescriptor)
-
-    Raises
-    ------
-    StartupError
-        Naming the parameter, the value given and the type expected.
-    """
-    # rclpy keeps the command-line and file overrides in Node._parameter_overrides and
-    # reads them while declaring: widen them first (500 for a double is 500.0). A
-    # parameter declared by type takes its value from there, so the default goes there
-    # too when nothing overrides it; rclpy infers a byte array from [], so empty arrays
-    # are set after declaring (they cannot be read-only).
-    overrides = node._parameter_overrides
-    empty = []
-    for name, default, type_, descriptor in declarations:
-        override = widen(overrides.get(name, Parameter(name, type_, default)), type_)
-        if override.type_ != type_:
-            raise StartupError(f'parameter {name} = {override.value!r} '
-                               f'({override.type_.name.lower()}): expected '
-                               f'{_TYPE_NAMES.get(type_, type_.name)}')
-        if type_ == Parameter.Type.DOUBLE_ARRAY and not len(override.value):
-            overrides.pop(name, None)
-            empty.append(override)
-        else:
-            overrides[name] = override
-        node.declare_parameter(name, type_, descriptor)
-    if empty:
-        node.set_parameters(empty)
-
-
-def widen_on_set(node, types):
-    """Register a pre-set callback widening values sent by clients (integer to double).
-
-    ``types`` maps parameter names to their Parameter.Type.
-    """
-    def convert(parameters):
-        return [widen(p, types[p.name]) if p.name in types else p for p in parameters]
-    node.add_pre_set_parameters_callback(convert)
 
 
 # --- start-up ---------------------------------------------------------------------------
@@ -208,36 +127,3 @@ def run_node(program, make, spin, args=None):
         for number in (signal.SIGINT, signal.SIGTERM):
             signal.signal(number, signal.SIG_IGN)
     return 0
-
-
-class FixedRateTicking:
-    """The two tick sources of a fixed-rate node, for a ``Node`` subclass.
-
-    The node provides ``config`` (``period_ns``, ``rate_hz``, ``wake_early_us``),
-    ``_tick(periods, lateness_ns, tick_ns)`` returning a new period or None, a
-    ``_stop`` event, ``_timer`` (None) and ``_grid`` (a ``timing.ClockGrid``).
-    """
-
-    def _run_schedule(self, ros_start_ns, mono_start_ns):
-        """Tick on a dedicated thread's absolute schedule until ``_stop`` is set."""
-        try:
-            run_schedule(self.config.period_ns, self._stop,
-                         lambda: self.config.wake_early_us * 1000, self._tick,
-                         lambda mono_ns: ros_start_ns + mono_ns - mono_start_ns)
-        except RCLError:
-            if self.context.ok():
-                raise                  # else shutdown (SIGINT/SIGTERM) invalidated publishers
-
-    def _start_timer(self, origin_ns=None):
-        # A new rate keeps the tick grid: the next tick is one new period after origin_ns.
-        if self._timer is not None:
-            self.destroy_timer(self._timer)
-        self._grid.restart(origin_ns)
-        self._timer = self.create_timer(1.0 / self.config.rate_hz, self._on_timer)
-
-    def _on_timer(self):
-        # Ticks on the node's clock (sim time follows /clock): a jump is one long step.
-        now = self.get_clock().now().nanoseconds
-        due = self._grid.due(now, self.config.period_ns)
-        if due is not None and self._tick(due[0], now - due[1], due[1]):
-            self._start_timer(due[1])

@@ -13,10 +13,16 @@ from dataclasses import dataclass, field
 import time
 from typing import Dict, Optional, Tuple
 
+from airfoil_ros.interface import (
+    DIAGNOSTICS_TOPIC, HARDWARE_ID_KEY, JOINT_STATES_TOPIC, RATE_ACHIEVED_KEY,
+    STAMPED_INPUTS_TOPIC,
+)
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.clock import Clock, ClockType
 
 OK, WARN, ERROR = DiagnosticStatus.OK, DiagnosticStatus.WARN, DiagnosticStatus.ERROR
+# Inputs whose silence means the sender stopped (a rig's stream, not a value held on purpose).
+SAMPLE_STREAMS = (STAMPED_INPUTS_TOPIC, JOINT_STATES_TOPIC)
 
 
 @dataclass
@@ -40,6 +46,11 @@ class Window:
     clock_problem: Optional[str] = None
     duplicates: int = 0
     future_stamps: int = 0
+    clock_jumps: Tuple[str, ...] = ()          # texts of the jumps beyond max_catch_up
+    stopped_streams: Tuple[str, ...] = ()      # stale sample streams (stamped modes)
+    input_timeout: float = 0.5
+    underrun_policy: str = 'hold'
+    pending: int = 0                           # wait: instants waiting for their samples
 
 
 def assess(window):
@@ -48,8 +59,10 @@ def assess(window):
     WARN while inputs are missing, rejected, underrun or stale, while the logger
     drops messages, while the achieved rate is below ``rate_target * (1 -
     rate_margin)`` and while another node has the same name. ERROR when the
-    logger failed, a model state was restored, or nothing is published although
-    the node should publish, with the reason.
+    logger failed, a model state was restored, the clock jumped beyond
+    ``max_catch_up``, the sample stream of a stamped mode stopped (its sender),
+    or nothing is published although the node should publish (it ticked, every
+    input had arrived, ``stale_policy`` is not stopping it), with the reason.
 
     Returns
     -------
@@ -92,7 +105,28 @@ def assess(window):
         note(ERROR, window.clock_problem)
     if window.step_error:
         note(ERROR, f'no output: {window.step_error}')
+    for text in window.clock_jumps:
+        note(ERROR, text)
+    if window.stopped_streams:
+        note(ERROR, f"sender stopped: no {', '.join(window.stopped_streams)} sample for more "
+                    f'than input_timeout = {window.input_timeout:g} s')
+    stopped_by_policy = window.stale and window.stale_policy == 'stop'
+    if (window.ticks and not window.published and not window.missing
+            and not window.step_error and not stopped_by_policy):
+        note(ERROR, f'no output for {window.ticks} ticks: {_silence_reason(window)}')
     return level, reasons
+
+
+def _silence_reason(window):
+    """Why a node that ticked published nothing (the first cause that applies)."""
+    if window.stopped_streams:
+        return 'its inputs stopped'
+    if window.underrun_policy == 'wait' and (window.pending or window.underruns):
+        return (f'underrun_policy wait: {window.pending} instants wait for samples as new '
+                'as t - input_delay')
+    if window.states_restored:
+        return 'every step gave a non-finite state'
+    return 'no step was taken'
 
 
 class NodeDiagnostics:
@@ -106,7 +140,7 @@ class NodeDiagnostics:
         self.node = node
         self.name = node.get_fully_qualified_name()
         self.hardware_id = hardware_id or self.name
-        self.publisher = node.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        self.publisher = node.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, 10)
         self._period = period
         self._previous = self._counters()
         self._window_start = (time.monotonic_ns(), 0)
@@ -160,14 +194,17 @@ class NodeDiagnostics:
         start_ns, start_ticks = self._window_start
         self._window_start = (now, counts['ticks'])
         achieved = (counts['ticks'] - start_ticks) / max(now - start_ns, 1) * 1e9
-        latches = node._inputs.latches
+        inputs = node._inputs
+        latches = inputs.latches
         needed = [name for name in latches if name != 'q' or config.q_source == 'topic']
         log = node._log
+        aligned = inputs.aligned
+        stale = tuple(sorted(inputs.stale))
         return Window(
             missing=tuple(name for name in needed if latches[name].value is None),
             rejected={name: delta[f'{name}_rejected'] for name in latches},
             underruns=delta['underruns'], future_stamps=delta['future_stamps'],
-            stale=tuple(sorted(node._inputs.stale)),
+            stale=stale,
             stale_policy=config.stale_policy, log_dropped=delta['log_dropped'],
             log_error=log.status() if log is not None and log.failed() else None,
             rate_target=config.rate_hz,
@@ -176,7 +213,12 @@ class NodeDiagnostics:
             published=delta['published'],
             step_error=node.last_step_error,
             states_restored=delta['states_restored'], clock_problem=self._clock_problem(),
-            duplicates=self._duplicates())
+            duplicates=self._duplicates(),
+            clock_jumps=tuple(jump.text() for jump in node._ticker.take_jumps()),
+            stopped_streams=tuple(name for name in stale if name in SAMPLE_STREAMS),
+            input_timeout=config.input_timeout,
+            underrun_policy=aligned.underrun_policy if aligned is not None else 'hold',
+            pending=len(aligned.pending) if aligned is not None else 0)
 
     def _duplicates(self):
         node = self.node
@@ -202,12 +244,12 @@ class NodeDiagnostics:
             node.get_logger().error(f'MCAP logging failed: {window.log_error}; '
                                     'streaming continues without a log')
         if window.log_dropped:
-            node.get_logger().warn(f'MCAP logger dropped {window.log_dropped} messages '
-                                   '(queue full: raise log_queue)', throttle_duration_sec=10.0)
+            node.limited_log.warn('log_dropped', f'MCAP logger dropped {window.log_dropped} '
+                                  'messages (queue full: raise log_queue)')
         values = node.diagnostic_values()
-        values['rate_hz_achieved'] = ('n/a (sim time)' if window.rate_achieved is None
-                                      else round(window.rate_achieved, 2))
-        values['hardware_id'] = self.hardware_id
+        values[RATE_ACHIEVED_KEY] = ('n/a (sim time)' if window.rate_achieved is None
+                                     else round(window.rate_achieved, 2))
+        values[HARDWARE_ID_KEY] = self.hardware_id
         status = DiagnosticStatus(name=self.name, hardware_id=self.hardware_id, level=level,
                                   message='; '.join(reasons) if reasons else 'ok')
         status.values = [KeyValue(key=key, value=str(value)) for key, value in values.items()]

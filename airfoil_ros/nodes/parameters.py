@@ -1,41 +1,30 @@
 # Copyright 2026 airfoil_ros developers
 # SPDX-License-Identifier: Apache-2.0
-"""The airloads node's parameters: one table for declarations, validation and docs.
+"""The airloads node's parameters: one ``ParameterSpec`` table for declarations and docs.
 
-No ROS import: the node turns ``PARAMETERS`` into typed declarations and
-descriptors, ``node_config`` validates a full set of values (naming the bad value
-and its limit), and ``markdown_table`` writes the README's list from the same table.
-Every parameter has one ROS type (that of its default; ``table`` ones are double
-arrays), so parameter files stack and ``ros2 param set`` types are checked.
+The node declares ``PARAMETERS`` through ``parameter_spec.ParameterTable`` with
+``node_config`` as its validation (naming the bad value and its limit), and
+``markdown_table`` writes the documentation's list from the same table.
 """
 
 from dataclasses import dataclass
 import math
-from numbers import Real
-from typing import Optional, Tuple
+from typing import Optional
 
 from airfoil_ros.inputs import INPUT_MODES, INTERPOLATIONS, UNDERRUN_POLICIES
 from airfoil_ros.model import AirfoilParams, ParameterError
 from airfoil_ros.model.stall import load_stall_params, StallParams
+from airfoil_ros.nodes import parameter_spec
+from airfoil_ros.nodes.parameter_spec import ParameterSpec
 
+__all__ = ['PARAMETERS', 'NodeConfig', 'InputConfig', 'ParameterError', 'ParameterSpec',
+           'node_config', 'input_config', 'input_error', 'defaults', 'markdown_table',
+           'check_values', 'MAX_CATCH_UP', 'CN_ALPHA_MAX']
 
-@dataclass(frozen=True)
-class ParameterSpec:
-    """One node parameter.
-
-    ``low``/``high`` bound numbers (inclusive), ``choices`` bound strings;
-    ``read_only`` ones are fixed at start-up; ``table`` ones are double arrays,
-    a flat ``[mach, value, mach, value, ...]`` list or empty (unused).
-    """
-
-    name: str
-    default: object
-    description: str
-    low: Optional[float] = None
-    high: Optional[float] = None
-    choices: Optional[Tuple[str, ...]] = None
-    read_only: bool = False
-    table: bool = False
+# The largest lift-curve slope accepted, by cn_alpha and every cn_alpha_table slope [1/rad].
+CN_ALPHA_MAX = 100.0
+# Default bound of a late tick's catch-up [s] (as motion_node's, section_node's).
+MAX_CATCH_UP = 1.0
 
 
 _AIRFOIL = AirfoilParams()
@@ -46,7 +35,7 @@ PARAMETERS = (
     ParameterSpec('speed_of_sound', _AIRFOIL.speed_of_sound, 'speed of sound a [m/s]',
                   1.0, 2000.0),
     ParameterSpec('cn_alpha', 0.0, 'lift-curve slope [1/rad]; 0 = linear theory 2 pi/beta '
-                  '(unused while cn_alpha_table is set)', 0.0, 100.0),
+                  '(unused while cn_alpha_table is set)', 0.0, CN_ALPHA_MAX),
     ParameterSpec('x_ac', _AIRFOIL.x_ac, 'aerodynamic centre [fraction of chord] (unused while '
                   'x_ac_table is set)', 0.0, 1.0),
     ParameterSpec('kr', _AIRFOIL.kr, 'factor on the noncirculatory time constants '
@@ -105,6 +94,10 @@ PARAMETERS = (
                   choices=('events', 'single'), read_only=True),
     ParameterSpec('wake_early_us', 100, 'tick thread wakes this early and spins to the '
                   'deadline [us]', 0, 5000),
+    ParameterSpec('max_catch_up', MAX_CATCH_UP, 'a tick later than this (a stall, a /clock '
+                  'jump forward) is not caught up period by period: the model steps one period '
+                  'from its state, the skipped instants are counted and reported (ERROR); a '
+                  '/clock going back restarts the tick grid there, likewise [s]', 1e-3, 3600.0),
     ParameterSpec('realtime_priority', 0, 'SCHED_FIFO priority of the tick thread, 0 = off '
                   '(falls back with a warning where the OS refuses)', 0, 99, read_only=True),
     ParameterSpec('diagnostics_period', 1.0, 'period of /diagnostics [s]', 0.05, 60.0,
@@ -117,9 +110,10 @@ PARAMETERS = (
                   'most data a crash can lose [s]', 0.05, 60.0, read_only=True),
     # --- ROS integration and input plausibility ---
     ParameterSpec('cn_alpha_table', [], 'measured lift-curve slopes [mach, slope, mach, slope, '
-                  '...] [-, 1/rad], interpolated in Mach; empty = use cn_alpha', table=True),
-    ParameterSpec('x_ac_table', [], 'measured aerodynamic centres [mach, x_ac, ...] [-]; '
-                  'empty = use x_ac', table=True),
+                  '...] [-, 1/rad], interpolated in Mach; each slope in (0, 100] as cn_alpha; '
+                  'empty = use cn_alpha', table=True),
+    ParameterSpec('x_ac_table', [], 'measured aerodynamic centres [mach, x_ac, ...] [-], each '
+                  'in [0, 1] as x_ac; empty = use x_ac', table=True),
     ParameterSpec('input_reliability', 'best_effort', 'QoS of the input subscriptions: '
                   'best_effort accepts reliable and best-effort publishers',
                   choices=('best_effort', 'reliable'), read_only=True),
@@ -161,6 +155,7 @@ class NodeConfig:
     density: float
     span: float
     rate_margin: float
+    max_catch_up: float = MAX_CATCH_UP
     inputs: 'InputConfig' = None
     stall: Optional[StallParams] = None
 
@@ -175,8 +170,11 @@ class NodeConfig:
         return self.density > 0.0 and self.span > 0.0
 
 
-def _table(name, value):
-    """Convert a flat ``[mach, value, ...]`` double array into pairs (None if empty)."""
+def _table(name, value, low, high, low_open=False):
+    """Convert a flat ``[mach, value, ...]`` double array into pairs (None if empty).
+
+    Each value must lie in [low, high] (``low_open``: in (low, high]).
+    """
     values = list(value)
     if not values:
         return None
@@ -184,27 +182,13 @@ def _table(name, value):
         raise ParameterError(
             f'{name} = {values}: expected an empty list or a flat list '
             f'[mach, value, mach, value, ...] of at least two pairs, got {len(values)} numbers')
-    return list(zip(values[0::2], values[1::2]))
-
-
-def _check_type(spec, value):
-    """Refuse a value whose type is not the parameter's, naming the expected type."""
-    if spec.table:
-        ok = not isinstance(value, (str, bytes)) and all(
-            isinstance(v, Real) and not isinstance(v, bool) for v in value)
-        expected = 'a list of numbers'
-    elif isinstance(spec.default, bool):
-        ok, expected = isinstance(value, bool), 'true or false'
-    elif isinstance(spec.default, int):
-        ok, expected = isinstance(value, int) and not isinstance(value, bool), 'an integer'
-    elif isinstance(spec.default, float):
-        ok, expected = isinstance(value, Real) and not isinstance(value, bool), 'a number'
-    else:
-        ok, expected = isinstance(value, str), 'a string'
-    if not ok:
-        raise ParameterError(f'{spec.name} = {value!r}: expected {expected}')
-    if isinstance(value, Real) and not math.isfinite(value):
-        raise ParameterError(f'{spec.name} = {value} is not finite')
+    pairs = list(zip(values[0::2], values[1::2]))
+    for mach, entry in pairs:
+        if not ((low < entry) if low_open else (low <= entry)) or not entry <= high:
+            interval = f"{'(' if low_open else '['}{low:g}, {high:g}]"
+            raise ParameterError(f'{name}: the value {entry!r} at mach {mach:g} is outside '
+                                 f'{interval}')
+    return pairs
 
 
 def node_config(values):
@@ -218,10 +202,11 @@ def node_config(values):
         Naming the first bad value and its limit.
     """
     check_values(values)
-    cn_alpha = _table('cn_alpha_table', values['cn_alpha_table'])
+    cn_alpha = _table('cn_alpha_table', values['cn_alpha_table'], 0.0, CN_ALPHA_MAX,
+                      low_open=True)
     if cn_alpha is None and values['cn_alpha'] != 0:
         cn_alpha = float(values['cn_alpha'])
-    x_ac = _table('x_ac_table', values['x_ac_table'])
+    x_ac = _table('x_ac_table', values['x_ac_table'], 0.0, 1.0)
     airfoil = AirfoilParams(
         chord=values['chord'], speed_of_sound=values['speed_of_sound'], cn_alpha=cn_alpha,
         x_ac=float(values['x_ac']) if x_ac is None else x_ac,
@@ -235,7 +220,7 @@ def node_config(values):
         wake_early_us=int(values['wake_early_us']), inputs=input_config(values, airfoil),
         stall=load_stall_params(values['stall_table']) if values['stall_table'] else None,
         **{name: float(values[name]) for name in (
-            'alpha_limit', 'q_limit', 'density', 'span', 'rate_margin')})
+            'alpha_limit', 'q_limit', 'density', 'span', 'rate_margin', 'max_catch_up')})
 
 
 @dataclass(frozen=True)
@@ -286,38 +271,20 @@ def input_error(config, name, value):
 
 def defaults():
     """Every parameter's default value."""
-    return {spec.name: spec.default for spec in PARAMETERS}
+    return parameter_spec.defaults(PARAMETERS)
 
 
 def markdown_table(specs=PARAMETERS):
-    """Write the README's parameter list from ``specs`` (default ``PARAMETERS``)."""
-    lines = ['| parameter | default | range | description |', '|---|---|---|---|']
-    for spec in specs:
-        if spec.choices:
-            limits = ' / '.join(spec.choices)
-        elif spec.low is not None:
-            limits = f'{spec.low:g} .. {spec.high:g}'
-        else:
-            limits = 'Mach table' if spec.table else ''
-        note = ' (read-only)' if spec.read_only else ''
-        lines.append(f'| `{spec.name}` | `{spec.default!r}` | {limits} | '
-                     f'{spec.description}{note} |')
-    return '\n'.join(lines)
+    """Write the documentation's parameter list from ``specs`` (default ``PARAMETERS``)."""
+    return parameter_spec.markdown_table(specs)
 
 
 def check_values(values, specs=PARAMETERS):
-    """Check every value of ``specs`` against its choices and range.
+    """Check every value of ``specs`` (default ``PARAMETERS``) against its choices and range.
 
     Raises
     ------
     ParameterError
         Naming the first bad value and its limit.
     """
-    for spec in specs:
-        value = values[spec.name]
-        _check_type(spec, value)
-        if spec.choices is not None and value not in spec.choices:
-            raise ParameterError(f'{spec.name} = {value!r} is not one of {spec.choices}')
-        if spec.low is not None and not spec.low <= value <= spec.high:
-            raise ParameterError(
-                f'{spec.name} = {value} is outside [{spec.low}, {spec.high}]')
+    parameter_spec.check_values(values, specs)

@@ -16,44 +16,45 @@ the two nodes are an aeroelastic loop over DDS. ``~/perturb``
 
 import math
 import sys
-import threading
 import time
 
-from airfoil_ros.model.aeroelastic import structure_step
-from airfoil_ros.nodes.airloads_node import _descriptor   # the one descriptor builder
-from airfoil_ros.nodes.common import (
-    build_qos, FixedRateTicking, run_node, spin_until_stopped,
+from airfoil_ros.interface import (
+    AIRLOADS_TOPIC, DIAGNOSTICS_TOPIC, JOINT_STATES_TOPIC, MACH_TOPIC, PERTURB_SERVICE,
+    SECTION_JOINTS, SECTION_LOAD_FIELDS, SERVICE_QUEUE, set_stamp, stamp_ns,
 )
-from airfoil_ros.nodes.parameters import ParameterError
+from airfoil_ros.model.aeroelastic import structure_step
+from airfoil_ros.nodes.common import build_qos, run_node, spin_until_stopped
+from airfoil_ros.nodes.parameter_spec import ParameterTable
+from airfoil_ros.nodes.rate_limited_log import RateLimitedLog
 from airfoil_ros.nodes.section_parameters import section_config, SECTION_PARAMETERS
-from airfoil_ros.timing import ClockGrid, Histogram, set_timer_slack
+from airfoil_ros.nodes.ticker import Ticker
+from airfoil_ros.timing import Histogram
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from rcl_interfaces.msg import SetParametersResult
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
 from std_srvs.srv import Trigger
 
-JOINTS = ('pitch', 'plunge')
-LOAD_NAMES = ('cn', 'cm')
+JOINTS = SECTION_JOINTS
+LOAD_NAMES = SECTION_LOAD_FIELDS
 
 
-class SectionNode(FixedRateTicking, Node):
+class SectionNode(Node):
     """Fixed-rate exact integration of a typical section under the received airloads."""
 
     def __init__(self, **kwargs):
         super().__init__('section_node', **kwargs)
-        for spec in SECTION_PARAMETERS:
-            self.declare_parameter(spec.name, spec.default, _descriptor(spec))
-        self.config = section_config(self._parameter_values())
-        self.add_on_set_parameters_callback(self._validate_parameters)
-        self.add_post_set_parameters_callback(self._apply_parameters)
+        self.parameters = ParameterTable(self, SECTION_PARAMETERS, section_config)
+        self.config = self.parameters.config
+        self.parameters.on_change(self._apply_parameters)
         self._pending_config = None
         self._discretize()
         self.state = [0.0, 0.0, 0.0, 0.0]          # h, theta, h_dot, theta_dot (H&P)
         self.loads = (0.0, 0.0)                     # C_N, C_M held over the next step
         self._load_stamp_ns = None
+        self._load_receive_ns = None                # monotonic receipt of the last loads
         self._names = None
         self._indices = None
         self._perturb_requested = False
@@ -62,15 +63,12 @@ class SectionNode(FixedRateTicking, Node):
                        'perturbations': 0}
         self._lateness = Histogram()
         self._loop_latency = Histogram()
-        self._stop = threading.Event()
-        self._thread = None
-        self._timer = None
-        self._grid = ClockGrid()
-
-    def _parameter_values(self, overrides=()):
-        values = {spec.name: self.get_parameter(spec.name).value for spec in SECTION_PARAMETERS}
-        values.update({p.name: p.value for p in overrides})
-        return values
+        self.limited_log = RateLimitedLog(self.get_logger())
+        self._ticker = Ticker(
+            self, self._tick, self.config.period_ns,
+            use_thread=self.parameters.value('tick_source') == 'thread',
+            name='section_ticks', wake_early_ns=lambda: self.config.wake_early_us * 1000,
+            max_catch_up_s=self.config.max_catch_up)
 
     def _discretize(self):
         phi, gamma = structure_step(self.config.section, self.config.speed, self.config.rate_hz)
@@ -78,23 +76,19 @@ class SectionNode(FixedRateTicking, Node):
 
     def start(self, qos):
         """Create topics, the service and the tick source with ``qos``; start ticking."""
-        self.create_subscription(JointState, 'airloads', self._on_airloads, qos)
-        self._joint_pub = self.create_publisher(JointState, 'joint_states', qos)
-        self._mach_pub = self.create_publisher(Float64, 'mach', qos)
-        self.create_service(Trigger, '~/perturb', self._on_perturb)
-        self._diagnostics_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        self.create_subscription(JointState, AIRLOADS_TOPIC, self._on_airloads, qos)
+        self._joint_pub = self.create_publisher(JointState, JOINT_STATES_TOPIC, qos)
+        self._mach_pub = self.create_publisher(Float64, MACH_TOPIC, qos)
+        # A burst of calls is answered, not dropped past rclpy's default depth of 10.
+        self.create_service(Trigger, PERTURB_SERVICE, self._on_perturb, qos_profile=QoSProfile(
+            depth=SERVICE_QUEUE, reliability=ReliabilityPolicy.RELIABLE))
+        self._diagnostics_pub = self.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, 10)
         self._reported = dict(self.counts)
-        self.create_timer(self.get_parameter('diagnostics_period').value,
+        self.create_timer(self.parameters.value('diagnostics_period'),
                           self._publish_diagnostics)
         self._message = JointState(name=list(JOINTS))
         self._mach = Float64()
-        sim_time = self.get_parameter('use_sim_time').value
-        if self.get_parameter('tick_source').value == 'thread' and not sim_time:
-            self._thread = threading.Thread(target=self._run_tick_thread, daemon=True,
-                                            name='section_ticks')
-            self._thread.start()
-        else:
-            self._start_timer()
+        self._ticker.start()
         self.get_logger().info(
             f'section at V = {self.config.speed:g} m/s (M = {self.config.mach:.4f}), '
             f'{self.config.rate_hz:g} Hz')
@@ -120,24 +114,18 @@ class SectionNode(FixedRateTicking, Node):
                 error = f'airloads cn, cm = {loads}: not finite'
         if error:
             self.counts['loads_rejected'] += 1
-            self.get_logger().warn(f'rejected {error}; holding the last valid loads',
-                                   throttle_duration_sec=1.0)
+            self.limited_log.warn('loads_rejected',
+                                  f'rejected {error}; holding the last valid loads')
             return
         self.loads = loads
         self.counts['loads_received'] += 1
-        stamp = message.header.stamp.sec * 1_000_000_000 + message.header.stamp.nanosec
+        self._load_receive_ns = time.monotonic_ns()
+        stamp = stamp_ns(message.header.stamp)
         self._load_stamp_ns = stamp
         self._loop_latency.add(self.get_clock().now().nanoseconds - stamp)
 
-    def _validate_parameters(self, parameters):
-        try:
-            section_config(self._parameter_values(parameters))
-        except (ParameterError, TypeError) as error:
-            return SetParametersResult(successful=False, reason=str(error))
-        return SetParametersResult(successful=True)
-
-    def _apply_parameters(self, parameters):
-        self._pending_config = section_config(self._parameter_values())
+    def _apply_parameters(self, config):
+        self._pending_config = config
 
     def _on_perturb(self, request, response):
         self._perturb_requested = True
@@ -149,18 +137,11 @@ class SectionNode(FixedRateTicking, Node):
 
     # --- ticking ----------------------------------------------------------------------
 
-    def _run_tick_thread(self):
-        error = set_timer_slack(1)
-        if error is not None:
-            self.get_logger().info(f'tick thread: timer slack not set: {error}')
-        sys.setswitchinterval(1e-4)
-        ros_start, mono_start = self.get_clock().now().nanoseconds, time.monotonic_ns()
-        self._run_schedule(ros_start, mono_start)
-
     def _take_pending(self):
         config, self._pending_config = self._pending_config, None
         changed_rate = config.rate_hz != self.config.rate_hz
         self.config = config
+        self._ticker.max_catch_up_ns = round(config.max_catch_up * 1e9)
         self._discretize()
         return config.period_ns if changed_rate else None
 
@@ -184,12 +165,12 @@ class SectionNode(FixedRateTicking, Node):
             self.state = [x + dx for x, dx in zip(self.state, self.config.perturbation)]
         if not self.stopped and abs(self.state[1]) > self.config.pitch_limit:
             self.stopped = True
-            self.get_logger().error(
+            self.limited_log.error('pitch_limit', lambda: (
                 f'|pitch| = {abs(self.state[1]):.4f} rad exceeds pitch_limit = '
-                f'{self.config.pitch_limit} rad: section stopped; ~/perturb restarts it')
+                f'{self.config.pitch_limit} rad: section stopped; ~/perturb restarts it'))
         h, theta, h_dot, theta_dot = self.state
         message = self._message
-        message.header.stamp.sec, message.header.stamp.nanosec = divmod(tick_ns, 1_000_000_000)
+        set_stamp(message.header.stamp, tick_ns)
         message.position = [theta, -h]
         message.velocity = [theta_dot, -h_dot]
         self._joint_pub.publish(message)
@@ -219,32 +200,33 @@ class SectionNode(FixedRateTicking, Node):
         """Publish the whole-run timing and what changed since the last report."""
         window = {key: value - self._reported[key] for key, value in self.counts.items()}
         self._reported = dict(self.counts)
-        problems = []
-        if window['loads_rejected']:
-            problems.append(f"{window['loads_rejected']} airloads rejected")
-        if not window['loads_received']:
-            problems.append('no airloads received: the section moves without loads')
-        if window['missed']:
-            problems.append(f"{window['missed']} ticks missed")
-        level = DiagnosticStatus.WARN if problems else DiagnosticStatus.OK
-        if self.stopped:
-            level = DiagnosticStatus.ERROR
-            problems.append('stopped at pitch_limit: ~/perturb restarts from rest')
+        level, problems = section_assessment(
+            window, self.stopped, self._loads_age_s(), self.loads,
+            [jump.text() for jump in self._ticker.take_jumps()])
+        if level == DiagnosticStatus.ERROR and self._load_receive_ns is not None and (
+                not window['loads_received']):
+            self.limited_log.error('no_airloads', problems[-1])
         status = DiagnosticStatus(name=f'{self.get_fully_qualified_name()}: section',
                                   hardware_id='airfoil_ros', level=level,
                                   message='; '.join(problems) or 'ok')
         values = dict(self.timing_summary(), speed=self.config.speed, mach=self.config.mach,
-                      pitch=self.state[1], plunge_joint=-self.state[0])
+                      pitch=self.state[1], plunge_joint=-self.state[0],
+                      clock_jumps_total=self._ticker.jump_count,
+                      instants_skipped_total=self._ticker.skipped_total)
         status.values = [KeyValue(key=key, value=str(value)) for key, value in values.items()]
         array = DiagnosticArray(status=[status])
         array.header.stamp = self.get_clock().now().to_msg()
         self._diagnostics_pub.publish(array)
 
+    def _loads_age_s(self):
+        """Seconds since the last valid loads arrived (None: never)."""
+        if self._load_receive_ns is None:
+            return None
+        return (time.monotonic_ns() - self._load_receive_ns) * 1e-9
+
     def destroy_node(self):
         """Stop ticking, report the whole-run timing, then destroy the node."""
-        self._stop.set()
-        if self._thread is not None:
-            self._thread.join(timeout=2.0)
+        self._ticker.stop()
         text = 'run summary: ' + ', '.join(
             f'{key} {value:.0f}' if isinstance(value, float) else f'{key} {value}'
             for key, value in self.timing_summary().items())
@@ -253,6 +235,56 @@ class SectionNode(FixedRateTicking, Node):
         else:
             print(f'[INFO] [{self.get_name()}]: {text}', file=sys.stderr)
         return super().destroy_node()
+
+
+def section_assessment(window, stopped, loads_age_s, loads, clock_jumps=()):
+    """Level and reasons of a section_node report.
+
+    WARN while no loads ever arrived (the section moves free: C_N = C_M = 0),
+    loads were rejected or ticks missed; ERROR when the section is stopped at
+    ``pitch_limit``, the clock jumped beyond ``max_catch_up``, or loads arrived
+    before and none in this window (the sender stopped: the section steps on
+    the last loads held).
+
+    Parameters
+    ----------
+    window : dict
+        Counts since the previous report (``loads_received``, ``loads_rejected``,
+        ``missed``).
+    stopped : bool
+    loads_age_s : float or None
+        Seconds since the last valid loads (None: never).
+    loads : (float, float)
+        The C_N, C_M held.
+    clock_jumps : sequence of str
+
+    Returns
+    -------
+    (int, list of str)
+    """
+    level, problems = DiagnosticStatus.OK, []
+
+    def note(at, text):
+        nonlocal level
+        level = max(level, at)
+        problems.append(text)
+
+    if window['loads_rejected']:
+        note(DiagnosticStatus.WARN, f"{window['loads_rejected']} airloads rejected")
+    if window['missed']:
+        note(DiagnosticStatus.WARN, f"{window['missed']} ticks missed")
+    if stopped:
+        note(DiagnosticStatus.ERROR, 'stopped at pitch_limit: ~/perturb restarts from rest')
+    for text in clock_jumps:
+        note(DiagnosticStatus.ERROR, text)
+    if loads_age_s is None:
+        note(DiagnosticStatus.WARN, 'no airloads received yet: the section moves free '
+                                    '(C_N = C_M = 0)')
+    elif not window['loads_received']:
+        note(DiagnosticStatus.ERROR, f'no airloads for {loads_age_s:.1f} s: the section steps '
+                                     f'on the last loads held (C_N = {loads[0]:.4g}, C_M = '
+                                     f'{loads[1]:.4g}); is airloads_node running?')
+    return level, problems
 
 
 def _spin(node, stop):

@@ -13,7 +13,10 @@ import math
 from typing import Tuple
 
 from airfoil_ros.model.aeroelastic import TypicalSection
-from airfoil_ros.nodes.parameters import check_values, markdown_table, ParameterSpec
+from airfoil_ros.nodes.parameter_spec import (
+    check_values, defaults, markdown_table, ParameterSpec,
+)
+from airfoil_ros.nodes.parameters import MAX_CATCH_UP
 
 SECTION_PARAMETERS = (
     ParameterSpec('rate_hz', 1000.0, 'structure step and publication rate [Hz]', 1.0, 10000.0),
@@ -53,6 +56,10 @@ SECTION_PARAMETERS = (
                   choices=('thread', 'timer'), read_only=True),
     ParameterSpec('wake_early_us', 100, 'tick thread wakes this early and spins to the '
                   'deadline [us]', 0, 5000),
+    ParameterSpec('max_catch_up', MAX_CATCH_UP, 'a tick later than this (a stall, a /clock '
+                  'jump forward) steps one period from the state, the skipped instants are '
+                  'counted and reported (ERROR); a /clock going back restarts the tick grid '
+                  'there [s]', 1e-3, 3600.0),
     ParameterSpec('diagnostics_period', 1.0, 'period of /diagnostics [s]', 0.05, 60.0,
                   read_only=True),
 )
@@ -72,6 +79,7 @@ class SectionConfig:
     perturbation: Tuple[float, float, float, float]
     pitch_limit: float
     wake_early_us: int
+    max_catch_up: float
 
     @property
     def period_ns(self):
@@ -100,12 +108,13 @@ def section_config(values):
         perturbation=(float(values['perturb_plunge']), float(values['perturb_pitch']),
                       float(values['perturb_plunge_rate']),
                       float(values['perturb_pitch_rate'])),
-        pitch_limit=float(values['pitch_limit']), wake_early_us=int(values['wake_early_us']))
+        pitch_limit=float(values['pitch_limit']), wake_early_us=int(values['wake_early_us']),
+        max_catch_up=float(values['max_catch_up']))
 
 
 def section_defaults():
     """Every section parameter's default value."""
-    return {spec.name: spec.default for spec in SECTION_PARAMETERS}
+    return defaults(SECTION_PARAMETERS)
 
 
 def section_markdown_table():
