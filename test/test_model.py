@@ -1,6 +1,6 @@
 # Copyright 2026 airfoil_ros developers
 # SPDX-License-Identifier: Apache-2.0
-"""The model against MODEL.md's checks, closed forms and an ODE-solver reference."""
+"""The model against the checks of doc/model.md, closed forms and an ODE-solver reference."""
 
 import math
 
@@ -30,7 +30,7 @@ def first_harmonic(t, y, omega):
     return c - 1j * s        # y = Re(H e^{i omega t}) = Re(H) cos - Im(H) sin
 
 
-# --- indicial responses (MODEL.md: piston theory and steady limits) -------------------
+# --- indicial responses (doc/model.md: piston theory and steady limits) -------------------
 
 @pytest.mark.parametrize('mach', MACHS, ids=lambda m: f'M{m}')
 @pytest.mark.parametrize('x_ac', (0.25, 0.22), ids=('xac0.25', 'xac0.22'))

@@ -2,7 +2,7 @@
 # SPDX-License-Identifier: Apache-2.0
 """Leishman-Nguyen state-space model of attached, compressible unsteady airloads.
 
-Pure numpy/scipy (no ROS). The specification is ``shared/MODEL.md``: Leishman &
+Pure numpy/scipy (no ROS). The specification is ``doc/model.md``: Leishman &
 Nguyen, AIAA J. 28(5), 1990, with the scan's transcription errors corrected.
 
 Eight first-order states in the *lagged-angle* form ``z_i' = lam_i (z_i - v_i)``,
@@ -10,6 +10,23 @@ where ``v_i`` is the state's driving input (``alpha_34 = alpha + q/2``, ``alpha`
 or ``q``). Each ``z_i`` is its input seen through a first-order lag, so when the
 Mach number changes in time the lags carry over and only the explicit Mach
 factors of the outputs change.
+
+============  ==============  ==========  ===================================
+state         meaning         input v_i   eigenvalue lam_i [1/s]
+============  ==============  ==========  ===================================
+circ_1        circulatory     alpha_34    -b1 beta^2 w
+circ_2        lift lags       alpha_34    -b2 beta^2 w
+nc_alpha      impulsive lift  alpha       -1 / (K_a T_I)
+nc_q          impulsive lift  q           -1 / (K_q T_I)
+nc_m_alpha_1  impulsive       alpha       -1 / (b3 K_aM T_I)
+nc_m_alpha_2  moment          alpha       -1 / (b4 K_aM T_I)
+circ_m_q      circ. moment    q           -b5 beta^2 w
+nc_m_q        impulsive mom.  q           -1 / (K_qM T_I)
+============  ==============  ==========  ===================================
+
+``w = 2 V / c``, ``T_I = c / a``, the K's in ``decay_rates``. Stepping: exact
+for the hold between samples (``lags.py``: first-order by default, cubic on
+request), Mach frozen at each step's midpoint.
 
 Units: SI and radians (REP 103). ``q = alpha_dot c / V`` is nondimensional,
 distance ``S = 2 V t / c`` is in semichords, ``k = omega c / (2 V)``.
@@ -21,12 +38,15 @@ import math
 from typing import NamedTuple, Optional, Tuple, Union
 
 from airfoil_ros.model.incompressible import jones_indicial, jones_matrices, theodorsen
+from airfoil_ros.model.lags import (
+    cubic_hold_weights, cubic_hold_weights_array, filter_lag, forced_lag, hold_weights,
+    hold_weights_array, linear_recurrence, neighbour_slopes,
+)
 import numpy as np
-from scipy.signal import lfilter
 
 __all__ = [
-    'K_MAX', 'MACH_FLOOR', 'STATE_NAMES', 'AirfoilParams', 'Airloads', 'MachTable', 'Model',
-    'ModelInputError',
+    'HOLDS', 'K_MAX', 'MACH_FLOOR', 'STATE_NAMES', 'AirfoilParams', 'Airloads', 'AttachedLags',
+    'MachTable', 'Model', 'ModelInputError',
     'ModelState', 'ParameterError', 'frequency_response', 'indicial_response',
     'jones_indicial', 'jones_matrices', 'matrices', 'nondimensional_pitch_rate', 'simulate',
     'theodorsen',
@@ -35,13 +55,11 @@ __all__ = [
 STATE_NAMES = ('circ_1', 'circ_2', 'nc_alpha', 'nc_q', 'nc_m_alpha_1', 'nc_m_alpha_2',
                'circ_m_q', 'nc_m_q')
 
-# Which input drives each state: 0 = alpha_34, 1 = alpha, 2 = q (MODEL.md table).
+# Which input drives each state: 0 = alpha_34, 1 = alpha, 2 = q (the table above).
 _DRIVER = (0, 0, 1, 2, 1, 1, 2, 2)
 # v = S u maps u = [alpha, q] to the eight driving inputs (alpha_34 = alpha + q/2).
 _INPUT_MAP = np.array([[1.0, 0.5], [1.0, 0.5], [1.0, 0.0], [0.0, 1.0],
                        [1.0, 0.0], [1.0, 0.0], [0.0, 1.0], [0.0, 1.0]])
-# Below this |lam h| the first-order-hold weight uses its Taylor series.
-_SERIES_LIMIT = 1e-2
 # Samples per chunk in simulate(): bounds the working memory (about 2 MB a state array).
 _CHUNK = 1 << 16
 
@@ -300,7 +318,7 @@ def decay_rates(params, mach):
     """Return the eight eigenvalues lam_i [1/s] at Mach ``mach`` (float or array).
 
     Only arithmetic operators are used, so this serves floats (the stepper) and
-    arrays (``simulate``) alike. Time constants from MODEL.md:
+    arrays (``simulate``) alike. Time constants from doc/model.md:
     ``K_a = kr / ((1-M) + pi beta M^2 s)``, ``K_q = kr / ((1-M) + 2 pi beta M^2 s)``
     with ``s = A1 b1 + A2 b2``; ``K_aM = kr (A3 b4 + A4 b3) / (b3 b4 (1-M))``;
     ``K_qM = 7 kr / (15 (1-M) + 3 pi beta M^2 b5)``; ``T_I = c/a``; ``w = 2V/c``.
@@ -325,35 +343,6 @@ def decay_rates(params, mach):
             -1.0 / (k_qm * t_i))
 
 
-def _ramp_weight_series(r):
-    # (e^r - 1 - r) / r = r/2 + r^2/6 + r^3/24 + ...; truncation error < 1e-16 relative
-    # for |r| < 1e-2. Arithmetic only: serves floats and arrays.
-    return r * (1 / 2 + r * (1 / 6 + r * (1 / 24 + r * (1 / 120 + r * (1 / 720 + r / 5040)))))
-
-
-def _hold_weights(rate, h):
-    """First-order-hold weights of ``z' = lam (z - v)`` over a step h (float inputs).
-
-    Exact solution for v linear from v0 to v1 across the step, with r = lam h:
-    ``z1 = e^r z0 + (1 - e^r) v0 - (v1 - v0) (e^r - 1 - r)/r``
-    ``   = E z0 + P v0 + Q v1`` with ``E = e^r``, ``Q = -(e^r - 1 - r)/r``, ``P = 1 - E - Q``.
-    """
-    r = rate * h
-    ramp = _ramp_weight_series(r) if abs(r) < _SERIES_LIMIT else (math.expm1(r) - r) / r
-    decay = math.exp(r)
-    return decay, 1.0 - decay + ramp, -ramp
-
-
-def _hold_weights_array(rates, h):
-    """Vectorized ``_hold_weights`` for arrays of rates and steps."""
-    r = rates * h
-    small = np.abs(r) < _SERIES_LIMIT
-    r_safe = np.where(small, 1.0, r)
-    ramp = np.where(small, _ramp_weight_series(r), (np.expm1(r_safe) - r_safe) / r_safe)
-    decay = np.exp(r)
-    return decay, 1.0 - decay + ramp, -ramp
-
-
 class Airloads(NamedTuple):
     """Airload coefficients (floats, or arrays from ``simulate``).
 
@@ -374,7 +363,7 @@ class Airloads(NamedTuple):
 def _noncirculatory(params, z, alpha, q, inv_m, cn_alpha):
     # The (alpha - z3) etc. terms are the noncirculatory state derivatives, hence the
     # direct feedthrough D: the impulsive normal force, and every moment term but the
-    # circulatory lift's (MODEL.md). Arithmetic only: floats or arrays.
+    # circulatory lift's (doc/model.md). Arithmetic only: floats or arrays.
     p = params
     cn_i = 4.0 * inv_m * (alpha - z[2]) + inv_m * (q - z[3])
     cm_i = (-inv_m * (p.a3 * (alpha - z[4]) + p.a4 * (alpha - z[5]))
@@ -384,7 +373,7 @@ def _noncirculatory(params, z, alpha, q, inv_m, cn_alpha):
 
 
 def _loads(params, z, alpha, q, mach, cn_alpha, x_ac, sin, cos):
-    # Output equations of the lagged-angle form (MODEL.md); arithmetic only, so z
+    # Output equations of the lagged-angle form (doc/model.md); arithmetic only, so z
     # may hold floats or arrays.
     p = params
     alpha_e = p.a1 * z[0] + p.a2 * z[1]
@@ -404,7 +393,7 @@ def nondimensional_pitch_rate(params, alpha_dot, mach):
 def matrices(params, mach):
     """Linear model at fixed Mach: ``z' = A z + B u``, ``y = C z + D u``.
 
-    States are the lagged angles z (MODEL.md), in the order of ``STATE_NAMES``,
+    States are the lagged angles z (doc/model.md), in the order of ``STATE_NAMES``,
     ``u = [alpha, q]``, ``y = [C_N, C_M]``; for coupling with structural equations.
 
     Returns
@@ -518,9 +507,13 @@ class ModelState(NamedTuple):
 
 
 _INITIAL = ('steady', 'rest')
+# How the inputs vary between samples (``lags.py``): 'linear' is the first-order
+# hold, 'cubic' the Hermite cubic of the end values and end rates.
+HOLDS = ('linear', 'cubic')
 
 
-def _check_initial(initial):
+def check_initial(initial: str) -> None:
+    """Raise ModelInputError unless ``initial`` is one of 'steady', 'rest'."""
     if initial not in _INITIAL:
         raise ModelInputError(f'initial = {initial!r} is not one of {_INITIAL}')
 
@@ -530,6 +523,134 @@ def _initial_lags(initial, alpha, q):
         return (0.0,) * 8
     drive = (alpha + 0.5 * q, alpha, q)
     return tuple(drive[i] for i in _DRIVER)
+
+
+def _end_rates(name, rates):
+    """Check an (alpha_dot, q_dot) pair of ``Model.step``; return it as floats."""
+    try:
+        alpha_dot, q_dot = (float(x) for x in rates)
+    except (TypeError, ValueError):
+        raise ModelInputError(f'{name} = {rates!r}: expected a pair (alpha_dot [rad/s], '
+                              'q_dot [1/s])') from None
+    if not (math.isfinite(alpha_dot) and math.isfinite(q_dot)):
+        raise ModelInputError(f'{name} = {rates!r} is not finite: expected finite rates')
+    return alpha_dot, q_dot
+
+
+class AttachedLags:
+    """The eight lags of the attached model (``STATE_NAMES``), stepped exactly.
+
+    ``Model`` adds the loads to it; the stall model adds its own lags. Parameters
+    as ``Model``'s.
+
+    Examples
+    --------
+    >>> lags = AttachedLags(AirfoilParams(), dt=0.001)
+    >>> lags.advance(0.0, 0.0, 0.4)          # the first call sets the state
+    (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    >>> round(lags.advance(0.01, 0.0, 0.4)[2], 6)   # nc_alpha: a lag of time c/a
+    0.004165
+    """
+
+    def __init__(self, params: 'AirfoilParams', dt: float, initial: str = 'steady'):
+        if not isinstance(params, AirfoilParams):
+            raise ParameterError(f'params = {params!r}: expected an AirfoilParams')
+        if not (isinstance(dt, (int, float)) and math.isfinite(dt) and dt > 0):
+            raise ModelInputError(f'dt = {dt} must be a finite number > 0 [s]')
+        check_initial(initial)
+        self.params = params
+        self.dt = float(dt)
+        self.initial = initial
+        self._weights_key = None
+        self._weights = None
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget the state: the next ``advance`` sets it again from ``initial``."""
+        self._state = None
+
+    @property
+    def state(self) -> Optional[ModelState]:
+        """ModelState, or None before the first step; assign one to restore it."""
+        return self._state
+
+    @state.setter
+    def state(self, value):
+        if value is None:
+            self._state = None
+            return
+        value = ModelState(tuple(float(x) for x in value.z), float(value.alpha),
+                           float(value.q), float(value.mach))
+        if len(value.z) != 8:
+            raise ModelInputError(f'state has {len(value.z)} lags: expected 8')
+        _check_finite('state', value.z)
+        self.check(value.alpha, value.q, value.mach)
+        self._state = value
+
+    def check(self, alpha: float, q: float, mach: float) -> None:
+        """Raise ModelInputError unless the float inputs are finite and Mach in range."""
+        if not (math.isfinite(alpha) and math.isfinite(q)):
+            name, value = ('alpha', alpha) if not math.isfinite(alpha) else ('q', q)
+            raise ModelInputError(f'{name} = {value} is not finite: expected a finite number')
+        error = self.params.mach_error(mach)
+        if error is not None:
+            raise ModelInputError(error)
+
+    def _step_weights(self, cubic, mach_mid, h):
+        key = (cubic, mach_mid, h)
+        if key != self._weights_key:
+            rates = decay_rates(self.params, mach_mid)
+            weights = cubic_hold_weights if cubic else hold_weights
+            self._weights = [weights(rate, h) for rate in rates]
+            self._weights_key = key
+        return self._weights
+
+    def advance(self, alpha: float, q: float, mach: float, periods: Union[int, float] = 1,
+                start_rates: Optional[Tuple[float, float]] = None,
+                end_rates: Optional[Tuple[float, float]] = None) -> Tuple[float, ...]:
+        """Move the lags to the inputs (alpha, q, mach); return the eight new lags.
+
+        Arguments as ``Model.step``'s. A bad input raises ModelInputError and
+        leaves the state unchanged.
+        """
+        alpha, q, mach = float(alpha), float(q), float(mach)
+        self.check(alpha, q, mach)
+        if (start_rates is None) != (end_rates is None):
+            raise ModelInputError('start_rates and end_rates go together: give both (cubic '
+                                  'hold) or neither (first-order hold)')
+        cubic = start_rates is not None
+        if cubic:
+            start_rates = _end_rates('start_rates', start_rates)
+            end_rates = _end_rates('end_rates', end_rates)
+        state = self._state
+        if state is None:
+            z = _initial_lags(self.initial, alpha, q)
+        else:
+            if not (isinstance(periods, int) and periods >= 1 or isinstance(periods, float)
+                    and 0.0 < periods < math.inf):
+                raise ModelInputError(f'periods = {periods!r} must be an integer >= 1 or a '
+                                      'finite float > 0')
+            h = self.dt * periods
+            weights = self._step_weights(cubic, 0.5 * (state.mach + mach), h)
+            drive0 = (state.alpha + 0.5 * state.q, state.alpha, state.q)
+            drive1 = (alpha + 0.5 * q, alpha, q)
+            if cubic:
+                # (L4) of lags.py, with the slopes h v' of the three driving inputs
+                slope0 = _drive_slopes(h * start_rates[0], h * start_rates[1])
+                slope1 = _drive_slopes(h * end_rates[0], h * end_rates[1])
+                z = tuple(e * x + w0 * drive0[i] + w1 * drive1[i] + s0 * slope0[i]
+                          + s1 * slope1[i]
+                          for (e, w0, w1, s0, s1), x, i in zip(weights, state.z, _DRIVER))
+            else:
+                z = tuple(e * x + p * drive0[i] + w * drive1[i]
+                          for (e, p, w), x, i in zip(weights, state.z, _DRIVER))
+        self._state = ModelState(z, alpha, q, mach)
+        return z
+
+
+def _drive_slopes(alpha_slope, q_slope):
+    """Slopes of the driving inputs (alpha_34 = alpha + q/2, alpha, q); floats or arrays."""
+    return alpha_slope + 0.5 * q_slope, alpha_slope, q_slope
 
 
 class Model:
@@ -547,64 +668,75 @@ class Model:
     Notes
     -----
     Each ``step`` integrates exactly for inputs varying linearly from the
-    previous call's to this call's (first-order hold). Mach-dependent
-    coefficients are frozen at the step's midpoint Mach and cached while Mach
-    and the step do not change; the outputs use the Mach of the new instant.
-    Pure Python floats: eight states are faster without numpy's call overhead.
+    previous call's to this call's (first-order hold), or as the cubic of the
+    end values and the end rates when ``start_rates`` and ``end_rates`` are given
+    (cubic hold, ``lags.py``). Mach-dependent coefficients are frozen at the
+    step's midpoint Mach and cached while Mach and the step do not change; the
+    outputs use the Mach of the new instant. Pure Python floats: eight states
+    are faster without numpy's call overhead.
+
+    Examples
+    --------
+    alpha ramped from 0 to 0.01 rad over one 1 ms step at M = 0.4, then held:
+    the noncirculatory lift comes first, then the circulatory lift builds toward
+    ``C_N_alpha alpha`` with ``C_N_alpha = 2 pi / beta``:
+
+    >>> model = Model(AirfoilParams(), dt=0.001, initial='rest')
+    >>> model.step(0.0, 0.0, 0.4).cn
+    0.0
+    >>> loads = model.step(0.01, 0.0, 0.4)
+    >>> round(loads.cn, 4), round(loads.cm, 4)
+    (0.0679, -0.0087)
+    >>> for _ in range(2000):
+    ...     loads = model.step(0.01, 0.0, 0.4)
+    >>> round(loads.cn / 0.01, 4), round(2 * math.pi / math.sqrt(1 - 0.4 ** 2), 4)
+    (6.8555, 6.8555)
     """
 
-    def __init__(self, params, dt, initial='steady'):
-        if not isinstance(params, AirfoilParams):
-            raise ParameterError(f'params = {params!r}: expected an AirfoilParams')
-        if not (isinstance(dt, (int, float)) and math.isfinite(dt) and dt > 0):
-            raise ModelInputError(f'dt = {dt} must be a finite number > 0 [s]')
-        _check_initial(initial)
-        self.params = params
-        self.dt = float(dt)
-        self.initial = initial
-        self._weights_key = None
-        self._weights = None
+    def __init__(self, params: 'AirfoilParams', dt: float, initial: str = 'steady'):
+        self.lags = AttachedLags(params, dt, initial)
         self._output_key = None
         self._output_coefficients = None
-        self.reset()
-
-    def reset(self):
-        """Forget the state: the next ``step`` sets it again from ``initial``."""
-        self._state = None
 
     @property
-    def state(self):
+    def params(self) -> 'AirfoilParams':
+        """Airfoil parameters (an AirfoilParams)."""
+        return self.lags.params
+
+    @property
+    def initial(self) -> str:
+        """'steady' or 'rest': the state the first ``step`` sets."""
+        return self.lags.initial
+
+    @property
+    def dt(self) -> float:
+        """Step [s]; assign to change the rate (the state carries over)."""
+        return self.lags.dt
+
+    @dt.setter
+    def dt(self, value):
+        self.lags.dt = float(value)
+
+    def reset(self) -> None:
+        """Forget the state: the next ``step`` sets it again from ``initial``."""
+        self.lags.reset()
+
+    @property
+    def state(self) -> Optional[ModelState]:
         """ModelState, or None before the first step; assign one to restore it."""
-        return self._state
+        return self.lags.state
 
     @state.setter
     def state(self, value):
-        if value is None:
-            self._state = None
-            return
-        value = ModelState(tuple(float(x) for x in value.z), float(value.alpha),
-                           float(value.q), float(value.mach))
-        if len(value.z) != 8:
-            raise ModelInputError(f'state has {len(value.z)} lags: expected 8')
-        _check_finite('state', value.z)
-        self._check_inputs(value.alpha, value.q, value.mach)
-        self._state = value
+        self.lags.state = value
 
     def _check_inputs(self, alpha, q, mach):
-        if not (math.isfinite(alpha) and math.isfinite(q)):
-            name, value = ('alpha', alpha) if not math.isfinite(alpha) else ('q', q)
-            raise ModelInputError(f'{name} = {value} is not finite: expected a finite number')
-        error = self.params.mach_error(mach)
-        if error is not None:
-            raise ModelInputError(error)
+        # Kept for stall.py until it steps AttachedLags itself (lags_ready).
+        self.lags.check(alpha, q, mach)
 
-    def _step_weights(self, mach_mid, h):
-        key = (mach_mid, h)
-        if key != self._weights_key:
-            rates = decay_rates(self.params, mach_mid)
-            self._weights = [_hold_weights(rate, h) for rate in rates]
-            self._weights_key = key
-        return self._weights
+    def _advance(self, alpha, q, mach, periods):
+        # Kept for stall.py until it steps AttachedLags itself (lags_ready).
+        return self.lags.advance(alpha, q, mach, periods)
 
     def _outputs_at(self, mach):
         if mach != self._output_key:
@@ -613,7 +745,9 @@ class Model:
             self._output_key = mach
         return self._output_coefficients
 
-    def step(self, alpha, q, mach, periods=1):
+    def step(self, alpha: float, q: float, mach: float, periods: Union[int, float] = 1,
+             start_rates: Optional[Tuple[float, float]] = None,
+             end_rates: Optional[Tuple[float, float]] = None) -> Airloads:
         """Advance ``periods * dt`` to inputs (alpha, q, mach); return the new loads.
 
         Parameters
@@ -629,6 +763,14 @@ class Model:
             missed ticks); inputs vary linearly across the whole interval. A
             float > 0 advances a fraction or non-integer multiple of ``dt`` (a
             stamped instant of the grid before a rate change).
+        start_rates, end_rates : (float, float), optional
+            ``(alpha_dot [rad/s], q_dot [1/s])``, the time derivatives of alpha
+            and q at the previous instant and at the new one. Given (both), the
+            step is exact for inputs varying as the cubic of the end values and
+            these rates (cubic hold, fourth order in the step); omitted, as the
+            straight line between the end values (first-order hold). Note
+            ``alpha_dot = q V / c`` only for pitch about the quarter chord: a
+            plunge or another pitch axis adds to alpha_dot (``kinematics.py``).
 
         Returns
         -------
@@ -639,32 +781,19 @@ class Model:
         ModelInputError
             Non-finite input or Mach out of range; the state is unchanged.
         """
-        alpha, q, mach = float(alpha), float(q), float(mach)
-        self._check_inputs(alpha, q, mach)
-        z = self._advance(alpha, q, mach, periods)
-        cn_alpha, x_ac = self._outputs_at(mach)
-        return _loads(self.params, z, alpha, q, mach, cn_alpha, x_ac, math.sin, math.cos)
-
-    def _advance(self, alpha, q, mach, periods):
-        """Move the lags to checked float inputs; return the new lags."""
-        state = self._state
-        if state is None:
-            z = _initial_lags(self.initial, alpha, q)
-        else:
-            if not (isinstance(periods, int) and periods >= 1 or isinstance(periods, float)
-                    and 0.0 < periods < math.inf):
-                raise ModelInputError(f'periods = {periods!r} must be an integer >= 1 or a '
-                                      'finite float > 0')
-            weights = self._step_weights(0.5 * (state.mach + mach), self.dt * periods)
-            drive0 = (state.alpha + 0.5 * state.q, state.alpha, state.q)
-            drive1 = (alpha + 0.5 * q, alpha, q)
-            z = tuple(e * x + p * drive0[i] + w * drive1[i]
-                      for (e, p, w), x, i in zip(weights, state.z, _DRIVER))
-        self._state = ModelState(z, alpha, q, mach)
-        return z
+        z = self.lags.advance(alpha, q, mach, periods, start_rates, end_rates)
+        state = self.lags.state
+        cn_alpha, x_ac = self._outputs_at(state.mach)
+        return _loads(self.params, z, state.alpha, state.q, state.mach, cn_alpha, x_ac,
+                      math.sin, math.cos)
 
 
-def _check_samples(params, t, alpha, q, mach):
+def check_samples(params, t, alpha, q, mach):
+    """Check ``simulate``'s sample arrays; return (t, alpha, q, mach) as float arrays.
+
+    alpha and q are broadcast to t's shape; mach stays a 0-d array when constant.
+    Raises ModelInputError naming the first bad value.
+    """
     t = _check_finite('t', t)
     alpha = _check_finite('alpha', alpha)
     q = _check_finite('q', q)
@@ -683,54 +812,30 @@ def _check_samples(params, t, alpha, q, mach):
     return t, np.broadcast_to(alpha, t.shape), np.broadcast_to(q, t.shape), mach
 
 
-def _lfilter_lags(weights, drive, z0):
-    # Constant coefficients: z[n] = E z[n-1] + P v[n-1] + Q v[n] is the IIR filter
-    # b = [Q, P], a = [1, -E] on v[1:], with initial condition P v[0] + E z[0].
-    decay, hold, ramp = weights
-    zi = np.array([hold * drive[0] + decay * z0])
-    out, _ = lfilter([ramp, hold], [1.0, -decay], drive[1:], zi=zi)
-    return out
+def _check_rates(t, hold, alpha_dot, q_dot):
+    """Check ``simulate``'s hold and rate series; return (alpha_dot, q_dot), None or arrays."""
+    if hold not in HOLDS:
+        raise ModelInputError(f'hold = {hold!r} is not one of {HOLDS}')
+    rates = []
+    for name, rate in (('alpha_dot', alpha_dot), ('q_dot', q_dot)):
+        if rate is not None:
+            if hold != 'cubic':
+                raise ModelInputError(f"{name} is only used by hold='cubic' (hold = {hold!r})")
+            rate = _check_finite(name, rate)
+            if rate.ndim != 0 and rate.shape != t.shape:
+                raise ModelInputError(f'{name} has {rate.size} samples but t has {t.size}: '
+                                      'lengths must match')
+            rate = np.broadcast_to(rate, t.shape)
+        rates.append(rate)
+    return tuple(rates)
 
 
-def _linear_recurrence(a, b, z0, block=256):
-    """Solve ``z[n+1] = a[n] z[n] + b[n]`` for n = 0..N-1 along axis 0; return z[1:].
-
-    Two levels: within blocks of ``block`` samples, a sequential sweep run for all
-    blocks at once gives the response from zero state s and the running product
-    of a; then one short sweep carries each block's final state into the next,
-    and ``z = s + prod(a) z_block_start``. Same values as the plain loop up to
-    rounding (every operation is a product of decays in (0, 1] or a sum).
-    """
-    n = a.shape[0]
-    nb = -(-n // block)
-    pad = nb * block - n
-    if pad:
-        a = np.concatenate([a, np.ones((pad,) + a.shape[1:])])
-        b = np.concatenate([b, np.zeros((pad,) + b.shape[1:])])
-    a = a.reshape((nb, block) + a.shape[1:])
-    b = b.reshape((nb, block) + b.shape[1:])
-    s = np.empty_like(b)
-    prod = np.empty_like(a)
-    s[:, 0] = b[:, 0]
-    prod[:, 0] = a[:, 0]
-    for j in range(1, block):
-        np.multiply(a[:, j], s[:, j - 1], out=s[:, j])
-        s[:, j] += b[:, j]
-        np.multiply(a[:, j], prod[:, j - 1], out=prod[:, j])
-    start = np.empty((nb,) + a.shape[2:])
-    carry = np.asarray(z0, dtype=float)
-    for i in range(nb):
-        start[i] = carry
-        carry = prod[i, -1] * carry + s[i, -1]
-    z = s + prod * start[:, None]
-    return z.reshape((nb * block,) + z.shape[2:])[:n]
-
-
-def simulate(params, t, alpha, q, mach, initial='steady'):
+def simulate(params: 'AirfoilParams', t, alpha, q, mach, initial: str = 'steady',
+             hold: str = 'linear', alpha_dot=None, q_dot=None) -> Airloads:
     """Solve the model over sample arrays, vectorized, as the stepper would.
 
     Equal to a loop of ``Model.step`` over the same samples (to rounding): exact
-    first-order-hold integration between samples, Mach coefficients frozen at
+    integration between samples for the chosen hold, Mach coefficients frozen at
     each interval's midpoint. Works in chunks of ``_CHUNK`` samples, so memory
     beyond the inputs and the (4, N) result stays a few tens of megabytes.
 
@@ -746,15 +851,49 @@ def simulate(params, t, alpha, q, mach, initial='steady'):
     mach : (N,) array_like or float
         Mach number [-].
     initial : {'steady', 'rest'}
+    hold : {'linear', 'cubic'}
+        How the inputs vary between samples. 'linear' (first-order hold, error
+        O(h^2) in the step h) is the default and what ``Model.step`` does
+        without rates. 'cubic': the cubic of the end values and end rates
+        (error O(h^4) at constant Mach; ``Model.step`` with ``start_rates`` and
+        ``end_rates``): the rates are ``alpha_dot`` and ``q_dot`` where given,
+        else from the neighbouring samples (``lags.neighbour_slopes``).
+    alpha_dot : (N,) array_like, optional
+        d alpha / dt [rad/s] at the samples (cubic hold only). For pitch about
+        the quarter chord it is ``q V / c``; a plunge adds to it.
+    q_dot : (N,) array_like, optional
+        d q / dt [1/s] at the samples (cubic hold only).
 
     Returns
     -------
     Airloads of (N,) arrays.
+
+    Examples
+    --------
+    Harmonic pitch about c/4 at M = 0.4, k = 0.1, 100 samples a cycle: the
+    first-order hold is off the closed form by about 2e-4 of the amplitude, the
+    cubic hold (rates from the samples) by about 3e-7:
+
+    >>> params, mach, k = AirfoilParams(), 0.4, 0.1
+    >>> omega = 2 * k * mach * params.speed_of_sound / params.chord
+    >>> t = np.arange(0.0, 2.0, 2 * math.pi / omega / 100)
+    >>> alpha = 0.01 * np.sin(omega * t)
+    >>> q = nondimensional_pitch_rate(params, 0.01 * omega * np.cos(omega * t), mach)
+    >>> cn_exact = np.imag(frequency_response(params, mach, k)[0] * 0.01
+    ...                    * np.exp(1j * omega * t))
+    >>> late = t > 1.0                  # once the start-up transient has decayed
+    >>> for hold in ('linear', 'cubic'):
+    ...     cn = simulate(params, t, alpha, q, mach, hold=hold).cn
+    ...     error = np.abs(cn - cn_exact)[late].max() / np.abs(cn_exact).max()
+    ...     print(hold, f'{error:.0e}')
+    linear 2e-04
+    cubic 3e-07
     """
-    _check_initial(initial)
-    t, alpha, q, mach = _check_samples(params, t, alpha, q, mach)
+    check_initial(initial)
+    t, alpha, q, mach = check_samples(params, t, alpha, q, mach)
+    rates = _check_rates(t, hold, alpha_dot, q_dot)
     out = np.empty((4, t.size))
-    for samples, z in lag_chunks(params, t, alpha, q, mach, initial):
+    for samples, z in lag_chunks(params, t, alpha, q, mach, initial, hold, rates):
         m = float(mach) if mach.ndim == 0 else mach[samples]
         loads = _loads(params, z, alpha[samples], q[samples], m, params.lift_slope(m),
                        params.aerodynamic_centre(m), np.sin, np.cos)
@@ -763,18 +902,33 @@ def simulate(params, t, alpha, q, mach, initial='steady'):
     return Airloads(*out)
 
 
-def lag_chunks(params, t, alpha, q, mach, initial):
+def _interval_slopes(t, v, rate, start, stop):
+    """Slopes (s0, s1) of intervals start..stop-1: from ``rate`` if given, else samples."""
+    if rate is not None:
+        h = t[start + 1:stop + 1] - t[start:stop]
+        return h * rate[start:stop], h * rate[start + 1:stop + 1]
+    # The stencils of these intervals reach one sample beyond them on each side.
+    low, high = max(start - 1, 0), min(stop + 2, t.size)
+    s0, s1 = neighbour_slopes(t[low:high], v[low:high])
+    return s0[start - low:stop - low], s1[start - low:stop - low]
+
+
+def lag_chunks(params, t, alpha, q, mach, initial, hold='linear', rates=(None, None)):
     """Yield ``(samples, z)``: the eight lags (8, n) at the slice ``samples`` of t.
 
-    The inputs are ``simulate``'s, already checked (``_check_samples``); the first
-    chunk is the initial sample, then chunks of up to ``_CHUNK`` samples in order.
+    The inputs are ``simulate``'s, already checked (``check_samples``); ``rates``
+    is (alpha_dot, q_dot), each None or an (N,) array (cubic hold only). The
+    first chunk is the initial sample, then chunks of up to ``_CHUNK`` samples
+    in order.
     """
     n = t.size
     steps = np.diff(t)
+    cubic = hold == 'cubic'
     constant = mach.ndim == 0 and (n < 2 or np.ptp(steps) <= 1e-9 * steps.mean())
     if constant and n > 1:
         h = (t[-1] - t[0]) / (n - 1)
-        weights = [_hold_weights(rate, h) for rate in decay_rates(params, float(mach))]
+        weights = [(cubic_hold_weights if cubic else hold_weights)(rate, h)
+                   for rate in decay_rates(params, float(mach))]
     mach_samples = np.broadcast_to(mach, t.shape)
     z_last = np.array(_initial_lags(initial, float(alpha[0]), float(q[0])))
     yield slice(0, 1), z_last[:, None]
@@ -783,14 +937,40 @@ def lag_chunks(params, t, alpha, q, mach, initial):
         stop = min(start + _CHUNK, n - 1)
         span = slice(start, stop + 1)
         drive = (alpha[span] + 0.5 * q[span], alpha[span], q[span])
-        if constant:
-            z = np.stack([_lfilter_lags(weights[i], drive[d], z_last[i])
-                          for i, d in enumerate(_DRIVER)])
-        else:
+        if not constant:
             mid = 0.5 * (mach_samples[start:stop] + mach_samples[start + 1:stop + 1])
-            rates = np.stack(decay_rates(params, mid), axis=-1)
-            decay, hold, ramp = _hold_weights_array(rates, steps[start:stop, None])
+            rates_mid = np.stack(decay_rates(params, mid), axis=-1)
+        if not cubic and constant:
+            z = np.stack([filter_lag(weights[i], drive[d], z_last[i])
+                          for i, d in enumerate(_DRIVER)])
+        elif not cubic:
+            decay, hold_w, ramp = hold_weights_array(rates_mid, steps[start:stop, None])
             v = np.stack([drive[d] for d in _DRIVER], axis=-1)
-            z = _linear_recurrence(decay, hold * v[:-1] + ramp * v[1:], z_last).T
+            z = linear_recurrence(decay, hold_w * v[:-1] + ramp * v[1:], z_last).T
+        else:
+            # (L4) of lags.py: the forcing of each lag from its end values and slopes
+            slopes = [_drive_slopes(*ends) for ends in zip(
+                _interval_slopes(t, alpha, rates[0], start, stop),
+                _interval_slopes(t, q, rates[1], start, stop))]
+            if constant:
+                z = np.stack([forced_lag(weights[i][0], weights[i][1] * drive[d][:-1]
+                                         + weights[i][2] * drive[d][1:]
+                                         + weights[i][3] * slopes[0][d]
+                                         + weights[i][4] * slopes[1][d], z_last[i])
+                              for i, d in enumerate(_DRIVER)])
+            else:
+                e, w0, w1, s0, s1 = cubic_hold_weights_array(rates_mid,
+                                                             steps[start:stop, None])
+                v = np.stack([drive[d] for d in _DRIVER], axis=-1)
+                slope0 = np.stack([slopes[0][d] for d in _DRIVER], axis=-1)
+                slope1 = np.stack([slopes[1][d] for d in _DRIVER], axis=-1)
+                z = forced_lag(e, w0 * v[:-1] + w1 * v[1:] + s0 * slope0 + s1 * slope1,
+                               z_last).T
         z_last = z[:, -1]
         yield slice(start + 1, stop + 1), z
+
+
+# The old private names stall.py imports, until it imports the public ones (lags_ready).
+_check_initial, _check_samples = check_initial, check_samples
+_hold_weights, _hold_weights_array = hold_weights, hold_weights_array
+_lfilter_lags, _linear_recurrence = filter_lag, linear_recurrence

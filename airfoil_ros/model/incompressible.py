@@ -3,7 +3,7 @@
 """Incompressible verification model: Jones's approximation to the Wagner function.
 
 Eqs. 8-10 of Leishman & Nguyen (1990), with the scan's Eq. 9 corrected
-(MODEL.md): ``phi(S) = 1 - A1 exp(-b1 S) - A2 exp(-b2 S)`` with A1 = 0.165,
+(doc/model.md): ``phi(S) = 1 - A1 exp(-b1 S) - A2 exp(-b2 S)`` with A1 = 0.165,
 b1 = 0.0455, A2 = 0.335, b2 = 0.3. Its two-state companion form driven by the
 three-quarter-chord angle returns exactly ``2 pi phi(S)`` for a unit step, and its
 frequency response approximates Theodorsen's C(k). Pure numpy/scipy.
