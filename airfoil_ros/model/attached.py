@@ -360,10 +360,14 @@ class Airloads(NamedTuple):
     cd: float
 
 
-def _noncirculatory(params, z, alpha, q, inv_m, cn_alpha):
-    # The (alpha - z3) etc. terms are the noncirculatory state derivatives, hence the
-    # direct feedthrough D: the impulsive normal force, and every moment term but the
-    # circulatory lift's (doc/model.md). Arithmetic only: floats or arrays.
+def noncirculatory(params, z, alpha, q, inv_m, cn_alpha):
+    """(C_N^I, C_M^I): the impulsive loads of the lags z at alpha, q and ``inv_m = 1/M``.
+
+    With the circulatory pitch-rate moment ``-C_N_alpha z7 / 16`` in C_M^I. The
+    (alpha - z3) etc. terms are the noncirculatory state derivatives, hence the
+    direct feedthrough D: the impulsive normal force, and every moment term but
+    the circulatory lift's (doc/model.md). Arithmetic only: floats or arrays.
+    """
     p = params
     cn_i = 4.0 * inv_m * (alpha - z[2]) + inv_m * (q - z[3])
     cm_i = (-inv_m * (p.a3 * (alpha - z[4]) + p.a4 * (alpha - z[5]))
@@ -378,7 +382,7 @@ def _loads(params, z, alpha, q, mach, cn_alpha, x_ac, sin, cos):
     p = params
     alpha_e = p.a1 * z[0] + p.a2 * z[1]
     cn_c = cn_alpha * alpha_e
-    cn_i, cm_i = _noncirculatory(params, z, alpha, q, 1.0 / mach, cn_alpha)
+    cn_i, cm_i = noncirculatory(params, z, alpha, q, 1.0 / mach, cn_alpha)
     cn = cn_c + cn_i
     cm = (0.25 - x_ac) * cn_c + cm_i
     cc = cn_alpha * alpha_e * alpha_e
@@ -974,3 +978,4 @@ def lag_chunks(params, t, alpha, q, mach, initial, hold='linear', rates=(None, N
 _check_initial, _check_samples = check_initial, check_samples
 _hold_weights, _hold_weights_array = hold_weights, hold_weights_array
 _lfilter_lags, _linear_recurrence = filter_lag, linear_recurrence
+_noncirculatory = noncirculatory
