@@ -1,48 +1,55 @@
 # Copyright 2026 airfoil_ros developers
 # SPDX-License-Identifier: Apache-2.0
-"""Stamped input samples aligned in time: ring buffer, interpolation at t - delay.
+"""Stamped input samples aligned in time: the sample ring and the inputs at t - delay.
 
-No ROS import: the airloads node and ``replay`` run the same code, so a replay of
-a log reproduces what the node computed, underruns and interpolation included.
+No ROS import and no parameter names: the node builds an ``InputConfig`` from its
+parameters, logs it, and ``replay`` rebuilds the same ``InputConfig`` from the
+log, so a replay runs this code on the logged samples and reproduces what the
+node computed (interpolation, extrapolation, underruns).
 
-A tick at time ``t`` (the node's clock) evaluates its inputs at ``t - delay`` by
-linear interpolation between the stamped samples around that instant. A sample
-takes part in a tick only if it was *received before* ``t`` (on the ticks' clock):
-receive times are in the log, so which samples a tick saw is a function of the
-log, not of thread scheduling. When no received sample is as new as ``t - delay``
-the tick counts an *input underrun*, and the underrun policy decides:
+A tick at time ``t`` (the node's clock) evaluates its inputs at ``t - delay``
+between the stamped samples around that instant (linear, or cubic Hermite with
+the rates the samples carry). A sample takes part in a tick only if it was
+*received before* ``t`` (on the ticks' clock): receive times are in the log, so
+which samples a tick saw is a function of the log, not of thread scheduling.
+When no received sample is as new as ``t - delay`` the tick counts an *input
+underrun*, and the underrun policy decides:
 
-- ``hold``: step with the newest sample held (the loads are on time, but wrong by
-  as much as the motion moved since that sample);
-- ``wait``: leave the instant pending and step it, with its interpolated inputs,
-  at the first tick that has received a sample as new as it (the loads are late,
-  and are the loads of the motion). An instant pending longer than the wait limit
-  is dropped and counted.
+- ``extrapolate`` (default): step on time with the inputs extrapolated past the
+  newest sample by the same interpolant (Hermite: positions and rates of the last
+  two samples), at most ``extrapolation_limit`` past it (beyond: held at the
+  limit, counted). ``stepping.Stepper`` re-steps those instants with the true
+  inputs once their samples arrive, so the state is exact again;
+- ``hold``: step on time with the newest sample held;
+- ``wait``: leave the instant pending and step it at the first tick that has
+  received a sample as new as it (late loads, the loads of the motion). Pending
+  instants are bounded by age (``wait_limit``) and by count (``WAIT_CAPACITY``).
 
-Either way a tick that comes late (``periods`` > 1) steps each missed period at its
-own instant: the stamped samples give the inputs there, so the stream has one
-step per period of the grid whatever the tick thread's timing.
+Every input the model steps on, whatever its path, is clipped to ``alpha_limit``
+and ``q_limit`` (counted): a cubic through valid samples can still overshoot.
 """
 
+from bisect import bisect_left
 from collections import deque
+from dataclasses import asdict, dataclass, fields
 import math
 
 from airfoil_ros.model.kinematics import joint_inputs
 
 INPUT_MODES = ('topics', 'stamped', 'joint_states')
-UNDERRUN_POLICIES = ('hold', 'wait')
-INTERPOLATIONS = ('linear', 'hermite')
+UNDERRUN_POLICIES = ('extrapolate', 'hold', 'wait')
+INTERPOLATIONS = ('hermite', 'linear')
 STAMPED_NAMES = ('alpha', 'mach', 'q')
-
-
-def step_periods(interval_ns, period_ns):
-    """Return the model's ``periods`` for a step of ``interval_ns`` (an int when whole).
-
-    The instants of the stamped modes are on the tick grid, so a step spans whole
-    periods, except across a rate change (old grid to new).
-    """
-    whole, rest = divmod(interval_ns, period_ns)
-    return whole if rest == 0 and whole >= 1 else interval_ns / period_ns
+# The ring keeps the samples a tick can still need (delay, wait limit and
+# extrapolation limit plus this margin) and refuses a sample past SAMPLE_CAPACITY
+# of them: 100 000 samples span 1 s of input_delay at 100 kHz (~15 MB).
+SAMPLE_MARGIN_NS = 1_000_000_000
+SAMPLE_CAPACITY = 100_000
+WAIT_CAPACITY = 10_000          # instants a wait queue holds (10 s at 1 kHz)
+# Consecutive samples "not later than the previous" but within clock_tolerance of
+# the node's clock, increasing among themselves: the sender's clock stepped back
+# (or one sample was stamped in the future); the ring restarts.
+CLOCK_STEP_SAMPLES = 10
 
 
 class InputError(ValueError):
@@ -53,67 +60,184 @@ class ClockError(InputError):
     """A sample stamped further in the future than the clock tolerance."""
 
 
+class InputConfigError(ValueError):
+    """An InputConfig value outside its choices or range (the reason names it)."""
+
+
+@dataclass(frozen=True)
+class InputConfig:
+    """The input path's validated settings (times in ns, angles in rad).
+
+    Attributes
+    ----------
+    mode : {'topics', 'stamped', 'joint_states'}
+    delay_ns : int
+        A tick at t evaluates the inputs at t - delay.
+    clock_tolerance_ns : int
+        A sample stamped further than this after its receive time is refused.
+    underrun_policy : {'extrapolate', 'hold', 'wait'}
+    wait_limit_ns : int
+        ``wait``: an instant pending this long after its tick is dropped.
+    interpolation : {'hermite', 'linear'}
+        Cubic Hermite in the positions with the samples' own rates (``stamped``:
+        alpha with alpha_dot = q V / c; ``joint_states``: theta and h with their
+        velocities) where the samples carry them, else linear.
+    extrapolation_limit_ns : int
+        ``extrapolate``: how far past the newest sample the inputs are extrapolated.
+    derivative_q : bool
+        ``stamped``: q from the slope of the stamped alpha samples.
+    pitch_joint, plunge_joint : str
+        ``joint_states`` joint names ('' plunge: none).
+    pitch_axis, alpha_offset : float
+        ``joint_states`` kinematics (see ``model.kinematics``).
+    fixed_mach : float
+        ``joint_states``: Mach number; 0 takes the newest ``mach`` topic value.
+    alpha_limit, q_limit : float
+        |alpha| [rad] and |q| [-] a sample may have; stepped inputs are clipped to them.
+    """
+
+    mode: str
+    delay_ns: int
+    clock_tolerance_ns: int
+    underrun_policy: str
+    wait_limit_ns: int
+    interpolation: str
+    extrapolation_limit_ns: int
+    derivative_q: bool
+    pitch_joint: str
+    plunge_joint: str
+    pitch_axis: float
+    alpha_offset: float
+    fixed_mach: float
+    alpha_limit: float
+    q_limit: float
+
+    def __post_init__(self):
+        for name, choices in (('mode', INPUT_MODES), ('underrun_policy', UNDERRUN_POLICIES),
+                              ('interpolation', INTERPOLATIONS)):
+            if getattr(self, name) not in choices:
+                raise InputConfigError(f'{name} = {getattr(self, name)!r} is not one of '
+                                       f'{choices}')
+        for name in ('delay_ns', 'clock_tolerance_ns', 'wait_limit_ns',
+                     'extrapolation_limit_ns'):
+            value = getattr(self, name)
+            if not (isinstance(value, int) and value >= 0):
+                raise InputConfigError(f'{name} = {value!r}: expected an integer >= 0 [ns]')
+        for name in ('alpha_limit', 'q_limit'):
+            if not getattr(self, name) > 0.0:
+                raise InputConfigError(f'{name} = {getattr(self, name)!r}: expected > 0')
+        if self.mode == 'joint_states' and not self.pitch_joint:
+            raise InputConfigError("pitch_joint = '': joint_states needs a pitch joint name")
+
+    @property
+    def stamped(self):
+        """Whether the inputs are stamped samples (``stamped``, ``joint_states``)."""
+        return self.mode != 'topics'
+
+    @property
+    def horizon_ns(self):
+        """How far before the newest sample a tick may still look [ns]."""
+        return (self.delay_ns + self.extrapolation_limit_ns + SAMPLE_MARGIN_NS
+                + (self.wait_limit_ns if self.underrun_policy == 'wait' else 0))
+
+    def to_dict(self):
+        """Plain values for the log (``from_dict`` reads them back)."""
+        return asdict(self)
+
+    @classmethod
+    def from_dict(cls, values):
+        """Rebuild (and re-validate) a logged InputConfig."""
+        names = {f.name for f in fields(cls)}
+        unknown, missing = set(values) - names, names - set(values)
+        if unknown or missing:
+            raise InputConfigError(f'input config: unknown {sorted(unknown)}, missing '
+                                   f'{sorted(missing)}')
+        return cls(**values)
+
+
 class SampleBuffer:
-    """A ring of stamped samples with their receive times.
+    """Stamped samples with their receive times, oldest first, bounded by age and count.
 
     Parameters
     ----------
+    horizon_ns : int
+        Samples older than the newest by more than this (keeping two) are dropped.
     capacity : int
-        Samples kept; must span the input delay at the sender's rate.
+        Samples within the horizon a buffer may hold; one more is refused.
     """
 
-    def __init__(self, capacity=1024):
-        self.stamps = deque(maxlen=capacity)      # sample instants [ns]
-        self.receives = deque(maxlen=capacity)    # receive times [ns]
-        self.values = deque(maxlen=capacity)      # tuples of floats
+    def __init__(self, horizon_ns, capacity=SAMPLE_CAPACITY):
+        self.horizon_ns, self.capacity = horizon_ns, capacity
+        self.stamps, self.receives, self.values = [], [], []   # from index ``start`` on
+        self.start = 0
+        self.pruned = False             # older samples were dropped: hold the oldest
+        self.clock_steps = 0            # restarts after a sender clock step
+        self.restart_next = False       # after a reset: a backward stamp restarts at once
+        self._backward = (0, None)      # refused run: (count, newest stamp of the run)
+
+    def __len__(self):
+        """Return the number of samples held."""
+        return len(self.stamps) - self.start
+
+    def clear(self):
+        """Forget every sample."""
+        self.stamps, self.receives, self.values = [], [], []
+        self.start, self.pruned, self._backward = 0, False, (0, None)
 
     def push(self, stamp_ns, receive_ns, values, clock_tolerance_ns):
-        """Append a sample; raise InputError if it is out of order or from the future."""
-        if self.stamps and stamp_ns <= self.stamps[-1]:
-            raise InputError(f'stamp {stamp_ns} ns is not later than the previous sample '
-                             f'{self.stamps[-1]} ns (duplicate or out of order)')
+        """Append a sample; raise InputError if it is out of order, from the future or too many.
+
+        A run of ``CLOCK_STEP_SAMPLES`` refused samples that agree with the node's
+        clock (and with each other) restarts the ring (counted in ``clock_steps``).
+        """
         if stamp_ns - receive_ns > clock_tolerance_ns:
             raise ClockError(
                 f'stamp {stamp_ns} ns is {(stamp_ns - receive_ns) * 1e-6:.3f} ms after its '
                 f'receive time, beyond clock_tolerance = {clock_tolerance_ns * 1e-6:g} ms '
                 '(clocks out of sync)')
-        self.stamps.append(stamp_ns)
+        stamps = self.stamps
+        if len(stamps) > self.start and stamp_ns <= stamps[-1]:
+            if not (self.restart_next or self._clock_stepped(stamp_ns, receive_ns,
+                                                             clock_tolerance_ns)):
+                raise InputError(
+                    f'stamp {stamp_ns} ns is not later than the previous sample '
+                    f'{stamps[-1]} ns (duplicate or out of order)')
+            self.clear()
+            self.clock_steps += 1
+            stamps = self.stamps
+        self.restart_next, self._backward = False, (0, None)
+        oldest_needed = stamp_ns - self.horizon_ns
+        while len(stamps) - self.start > 2 and stamps[self.start + 1] < oldest_needed:
+            self.start += 1
+            self.pruned = True
+        if len(stamps) - self.start >= self.capacity:
+            raise InputError(
+                f'{self.capacity} samples within {self.horizon_ns * 1e-6:g} ms of the newest '
+                '(input_delay, extrapolation and wait limits plus 1 s): the sender rate '
+                'times input_delay exceeds the ring; lower input_delay or the rate')
+        if self.start > 4096 and self.start > len(stamps) // 2:
+            del stamps[:self.start], self.receives[:self.start], self.values[:self.start]
+            self.start = 0
+        stamps.append(stamp_ns)
         self.receives.append(receive_ns)
         self.values.append(values)
+
+    def _clock_stepped(self, stamp_ns, receive_ns, tolerance_ns):
+        count, newest = self._backward
+        if abs(stamp_ns - receive_ns) > tolerance_ns:
+            self._backward = (0, None)
+            return False
+        count = count + 1 if newest is None or stamp_ns > newest else 1
+        self._backward = (count, stamp_ns)
+        return count >= CLOCK_STEP_SAMPLES
 
     def newest_known(self, known_ns):
         """Index of the newest sample received before ``known_ns``, or -1."""
         index = len(self.stamps) - 1
-        receives = self.receives
-        while index >= 0 and receives[index] >= known_ns:
+        receives, start = self.receives, self.start
+        while index >= start and receives[index] >= known_ns:
             index -= 1
-        return index
-
-    def interpolate(self, t_ns, newest):
-        """Values and slopes [1/s] at ``t_ns`` from the samples up to index ``newest``.
-
-        Linear between the two samples around ``t_ns``; beyond the newest sample
-        the newest values are held (with the slopes of the last interval), before
-        the oldest the oldest. Also returns the interval, (weight in [0, 1],
-        length [s], values before, values after), or None where a value is held.
-        """
-        stamps, values = self.stamps, self.values
-        if newest == 0:
-            return values[0], (0.0,) * len(values[0]), None
-        upper = newest
-        while upper > 1 and stamps[upper - 1] >= t_ns:
-            upper -= 1
-        t0, t1 = stamps[upper - 1], stamps[upper]
-        v0, v1 = values[upper - 1], values[upper]
-        scale = 1e9 / (t1 - t0)
-        slopes = tuple((b - a) * scale for a, b in zip(v0, v1))
-        if t_ns >= t1:
-            return v1, slopes, None
-        if t_ns <= t0:
-            return v0, slopes, None
-        weight = (t_ns - t0) / (t1 - t0)
-        return (tuple(a + (b - a) * weight for a, b in zip(v0, v1)), slopes,
-                (weight, (t1 - t0) * 1e-9, v0, v1))
+        return index if index >= start else -1
 
 
 def hermite(s, h, p0, d0, p1, d1):
@@ -122,7 +246,7 @@ def hermite(s, h, p0, d0, p1, d1):
     The cubic through positions ``p0``, ``p1`` with rates ``d0``, ``d1`` [1/s] at
     the ends of an interval of ``h`` seconds; its error for a smooth motion is
     O(h^4) in the position and O(h^3) in the rate (linear interpolation: O(h^2)
-    and O(h)).
+    and O(h)). ``s`` > 1 extrapolates the same cubic.
     """
     s2 = s * s
     s3 = s2 * s
@@ -131,6 +255,17 @@ def hermite(s, h, p0, d0, p1, d1):
     rate = (6.0 * (s2 - s) * (p0 - p1) / h + (3.0 * s2 - 4.0 * s + 1.0) * d0
             + (3.0 * s2 - 2.0 * s) * d1)
     return position, rate
+
+
+def linear(s, h, p0, p1):
+    """Linear interpolation (``s`` > 1: extrapolation) at fraction ``s``: position and slope.
+
+    Exact at the ends: ``p0`` at ``s`` = 0 and ``p1`` at ``s`` = 1.
+    """
+    slope = (p1 - p0) / h
+    if s < 1.0:
+        return p0 + (p1 - p0) * s, slope
+    return p1 + (p1 - p0) * (s - 1.0), slope
 
 
 class HeldValue:
@@ -153,17 +288,27 @@ class HeldValue:
         return self.values[index] if index >= 0 else None
 
 
-def stamped_sample(names, positions, derivative_q):
+def _check_names(names, arrays):
+    """Refuse duplicate names and arrays whose length is neither 0 nor that of the names."""
+    if len(set(names)) != len(names):
+        duplicates = sorted({name for name in names if list(names).count(name) > 1})
+        raise InputError(f'names {list(names)} repeat {duplicates}')
+    for kind, array in arrays:
+        if len(array) not in (0, len(names)) or (kind == 'positions'
+                                                 and len(array) != len(names)):
+            raise InputError(f'{len(names)} names but {len(array)} {kind}')
+
+
+def stamped_sample(names, positions, velocities, derivative_q):
     """Parse a ``stamped`` input message into (alpha, mach[, q]).
 
     Raises
     ------
     InputError
-        A needed name is missing, names and positions differ in length, or a
-        value is not finite.
+        A needed name is missing or repeated, an array's length is neither that
+        of the names (velocities: or 0), or a value is not finite.
     """
-    if len(names) != len(positions):
-        raise InputError(f'{len(names)} names but {len(positions)} positions')
+    _check_names(names, (('positions', positions), ('velocities', velocities)))
     needed = STAMPED_NAMES[:2] if derivative_q else STAMPED_NAMES
     try:
         values = tuple(float(positions[names.index(name)]) for name in needed)
@@ -183,12 +328,9 @@ def joint_sample(names, positions, velocities, pitch_joint, plunge_joint):
     Raises
     ------
     InputError
-        A joint is missing, lengths differ, or a value is not finite.
+        A joint is missing or repeated, lengths differ, or a value is not finite.
     """
-    if len(names) != len(positions):
-        raise InputError(f'{len(names)} names but {len(positions)} positions')
-    if len(velocities) not in (0, len(names)):
-        raise InputError(f'{len(names)} names but {len(velocities)} velocities')
+    _check_names(names, (('positions', positions), ('velocities', velocities)))
     joints = (pitch_joint, plunge_joint) if plunge_joint else (pitch_joint,)
     missing = [joint for joint in joints if joint not in names]
     if missing:
@@ -210,120 +352,86 @@ def _check_finite(names, values):
             raise InputError(f'{name} = {value}: not finite')
 
 
+def input_limit_error(config, alpha, q):
+    """Why (alpha [rad], q [-]) is implausible under ``config``'s limits, or None."""
+    for name, value, limit in (('alpha', alpha, config.alpha_limit),
+                               ('q', q, config.q_limit)):
+        if not abs(value) <= limit:
+            return f'{name} = {value:g}: |{name}| > {name}_limit = {limit:g}'
+    return None
+
+
 class AlignedInputs:
     """The model's inputs at ``t - delay`` from stamped samples, as the node's tick takes them.
 
     Parameters
     ----------
-    mode : {'stamped', 'joint_states'}
-    delay_ns : int
-        Input delay [ns]: a tick at t evaluates the inputs at t - delay.
+    config : InputConfig
+        A stamped mode.
     airfoil : AirfoilParams
         Chord and speed of sound for the kinematics and q = alpha_dot c / V.
-    derivative_q : bool
-        ``stamped``: q from the slope of the stamped alpha samples.
-    pitch_axis, alpha_offset : float
-        ``joint_states`` kinematics (see ``model.kinematics``).
-    fixed_mach : float
-        ``joint_states``: Mach number; 0 takes the newest ``mach`` topic value.
-    capacity : int
-        Samples kept in the ring.
-    underrun_policy : {'hold', 'wait'}
-        What a tick does with an instant no received sample reaches (see above).
-    wait_limit_ns : int
-        ``wait``: an instant still pending this long after its tick is dropped.
-    interpolation : {'linear', 'hermite'}
-        Between two samples: linear in each value, or cubic Hermite in the
-        positions with the samples' own rates (``stamped``: alpha with
-        alpha_dot = q V / c; ``joint_states``: theta and h with their
-        velocities), where the samples carry them.
     """
 
-    def __init__(self, mode, delay_ns, airfoil, derivative_q=False, pitch_axis=0.25,
-                 alpha_offset=0.0, fixed_mach=0.0, capacity=1024, underrun_policy='hold',
-                 wait_limit_ns=500_000_000, interpolation='linear'):
-        if mode not in INPUT_MODES[1:]:
-            raise ValueError(f'mode = {mode!r} is not one of {INPUT_MODES[1:]}')
-        if underrun_policy not in UNDERRUN_POLICIES:
-            raise ValueError(f'underrun_policy = {underrun_policy!r} is not one of '
-                             f'{UNDERRUN_POLICIES}')
-        if interpolation not in INTERPOLATIONS:
-            raise ValueError(f'interpolation = {interpolation!r} is not one of '
-                             f'{INTERPOLATIONS}')
-        self.cubic = interpolation == 'hermite'
-        self.mode, self.delay_ns = mode, int(delay_ns)
-        self.underrun_policy, self.wait_limit_ns = underrun_policy, int(wait_limit_ns)
+    def __init__(self, config, airfoil):
+        if not config.stamped:
+            raise InputConfigError(f'mode = {config.mode!r}: AlignedInputs takes the '
+                                   f'stamped modes {INPUT_MODES[1:]}')
+        self.config, self.airfoil = config, airfoil
+        self.samples = SampleBuffer(config.horizon_ns)
+        self.mach = HeldValue()
         self.pending = deque()      # wait: (instant, tick) not stepped yet [ns]
         self.waited = 0             # instants stepped after waiting for their samples
         self.wait_max_ns = 0        # the longest wait, from tick to the step [ns]
-        self.wait_dropped = 0       # instants dropped after wait_limit_ns
-        self.configure(airfoil, derivative_q, pitch_axis, alpha_offset, fixed_mach)
-        self.samples = SampleBuffer(capacity)
-        self.mach = HeldValue()
+        self.wait_dropped = 0       # instants dropped after wait_limit or WAIT_CAPACITY
         self.underruns = 0
         self.underrun_max_ns = 0
         self.age_total_ns = 0
         self.evaluations = 0
 
-    def configure(self, airfoil, derivative_q=False, pitch_axis=0.25, alpha_offset=0.0,
-                  fixed_mach=0.0):
-        """Take new airfoil and kinematics parameters (the samples stay)."""
-        self.airfoil, self.derivative_q = airfoil, derivative_q
-        self.pitch_axis, self.alpha_offset, self.fixed_mach = pitch_axis, alpha_offset, fixed_mach
+    @property
+    def underrun_policy(self):
+        """Return the configuration's underrun policy."""
+        return self.config.underrun_policy
 
-    @classmethod
-    def from_parameters(cls, values, airfoil):
-        """Build from the airloads node's parameter values (a mapping, as logged)."""
-        aligned = cls(values['input_mode'], round(values['input_delay'] * 1e9), airfoil,
-                      underrun_policy=values['underrun_policy'],
-                      interpolation=values['interpolation'])
-        aligned.configure_from(values, airfoil)
-        return aligned
+    @property
+    def delay_ns(self):
+        """Return the configuration's input delay [ns]."""
+        return self.config.delay_ns
 
-    def configure_from(self, values, airfoil):
-        """Reconfigure from the airloads node's parameter values (as ``configure``)."""
-        self.configure(airfoil, values['q_source'] == 'derivative', values['pitch_axis'],
-                       values['alpha_offset'], values['mach'])
-        self.wait_limit_ns = round(values['input_timeout'] * 1e9)
+    def configure(self, config, airfoil):
+        """Take a new configuration (same mode and delay: those are fixed at start-up).
 
-    def evaluate(self, tick_ns):
-        """Return (alpha, q, mach) at ``tick_ns - delay`` from the samples received before it.
-
-        The newest sample is held on an underrun (counted). None while no sample
-        (or, with the ``mach`` topic, no Mach) was received yet, or while
-        ``tick_ns - delay`` is still before the first sample.
+        The samples stay.
         """
-        t_ns = tick_ns - self.delay_ns
-        newest = self._newest_known(t_ns, tick_ns)
-        if newest is None:
-            return None
-        self._count_underrun(t_ns, newest)
-        return self._inputs(t_ns, tick_ns, newest)
+        self.config, self.airfoil = config, airfoil
+        self.samples.horizon_ns = config.horizon_ns
 
     def due(self, tick_ns, periods=1, period_ns=0):
-        """Return the instants a tick steps, in order, with their inputs: [(instant, inputs)].
+        """Return the instants a tick steps, in order [ns].
 
         A tick at ``tick_ns`` that spans ``periods`` periods of ``period_ns`` owns
-        the instants ``tick_ns - delay - j period_ns``, j = periods - 1 .. 0; with
-        ``wait`` the instants still pending from earlier ticks come first. Underruns
-        are counted once per instant.
+        the instants ``tick_ns - delay - j period_ns``, j = periods - 1 .. 0,
+        those the input path can give (after the first sample); with ``wait`` the
+        instants still pending from earlier ticks come first, and an instant stays
+        pending until a sample as new as it was received. Underruns are counted
+        once per instant.
         """
-        instants = [(tick_ns - self.delay_ns - j * period_ns, tick_ns)
-                    for j in range(periods - 1, -1, -1)]
-        if self.underrun_policy == 'hold':
-            out = []
-            for t_ns, _ in instants:
-                newest = self._newest_known(t_ns, tick_ns)
-                if newest is not None:
-                    self._count_underrun(t_ns, newest)
-                    out.append((t_ns, self._inputs(t_ns, tick_ns, newest)))
-            return out
-        pending = self.pending
-        for t_ns, owner in instants:
+        delay = self.config.delay_ns
+        instants = []
+        for j in range(periods - 1, -1, -1):
+            t_ns = tick_ns - delay - j * period_ns
             newest = self._newest_known(t_ns, tick_ns)
-            if newest is not None:      # before the first sample: nothing to wait for
+            if newest is not None:      # before the first sample: nothing to step
                 self._count_underrun(t_ns, newest)
-                pending.append((t_ns, owner))
+                instants.append(t_ns)
+        if self.config.underrun_policy != 'wait':
+            return instants
+        pending = self.pending
+        for t_ns in instants:
+            if len(pending) >= WAIT_CAPACITY:
+                pending.popleft()
+                self.wait_dropped += 1
+            pending.append((t_ns, tick_ns))
         out = []
         while pending:
             t_ns, owner = pending[0]
@@ -334,20 +442,41 @@ class AlignedInputs:
             if owner != tick_ns:
                 self.waited += 1
                 self.wait_max_ns = max(self.wait_max_ns, tick_ns - owner)
-            out.append((t_ns, self._inputs(t_ns, tick_ns, newest)))
-        while pending and tick_ns - pending[0][1] > self.wait_limit_ns:
+            out.append(t_ns)
+        while pending and tick_ns - pending[0][1] > self.config.wait_limit_ns:
             pending.popleft()
             self.wait_dropped += 1
         return out
 
-    def inputs_at(self, t_ns, known_ns):
-        """Return (alpha, q, mach) at ``t_ns`` from the samples received before ``known_ns``.
+    def newest_stamp(self, known_ns):
+        """Stamp of the newest sample received before ``known_ns`` [ns], or None."""
+        newest = self.samples.newest_known(known_ns)
+        return None if newest < 0 else self.samples.stamps[newest]
 
-        What ``evaluate`` and ``due`` give for that instant, without counting:
-        ``replay`` re-runs a logged step with it. None as for ``evaluate``.
+    def inputs_at(self, t_ns, known_ns):
+        """Return (alpha, q, mach, beyond_ns, clipped) at ``t_ns``.
+
+        From the samples received before ``known_ns``. ``beyond_ns`` is how far
+        ``t_ns`` lies past the newest of those samples (0 when they cover it);
+        ``clipped`` whether alpha or q was clipped to its limit. No counting:
+        ``replay`` and the re-steps of a correction call it too. None while no
+        sample (or, with the ``mach`` topic, no Mach) was received
+        yet, or while ``t_ns`` is still before the first sample.
         """
         newest = self._newest_known(t_ns, known_ns)
-        return None if newest is None else self._inputs(t_ns, known_ns, newest)
+        if newest is None:
+            return None
+        beyond = t_ns - self.samples.stamps[newest]
+        if beyond > 0:
+            policy = self.config.underrun_policy
+            held = self.config.extrapolation_limit_ns if policy == 'extrapolate' else 0
+            t_ns -= beyond - min(beyond, held)
+        alpha, q, mach = self._inputs(t_ns, known_ns, newest)
+        config = self.config
+        clipped_alpha = min(max(alpha, -config.alpha_limit), config.alpha_limit)
+        clipped_q = min(max(q, -config.q_limit), config.q_limit)
+        clipped = clipped_alpha != alpha or clipped_q != q
+        return clipped_alpha, clipped_q, mach, max(beyond, 0), clipped
 
     def _newest_known(self, t_ns, known_ns):
         """Index of the newest sample received before ``known_ns``; None if none is usable."""
@@ -355,9 +484,9 @@ class AlignedInputs:
         newest = samples.newest_known(known_ns)
         if newest < 0:
             return None
-        if t_ns < samples.stamps[0] and len(samples.stamps) < samples.stamps.maxlen:
+        if t_ns < samples.stamps[samples.start] and not samples.pruned:
             return None
-        if self.mode == 'joint_states' and not self.fixed_mach and (
+        if self.config.mode == 'joint_states' and not self.config.fixed_mach and (
                 self.mach.value_at(known_ns) is None):
             return None
         return newest
@@ -367,37 +496,113 @@ class AlignedInputs:
         if t_ns > newest_stamp:
             self.underruns += 1
             self.underrun_max_ns = max(self.underrun_max_ns, t_ns - newest_stamp)
-        self.age_total_ns += t_ns + self.delay_ns - newest_stamp
+        self.age_total_ns += t_ns + self.config.delay_ns - newest_stamp
         self.evaluations += 1
 
+    def _interval(self, t_ns, newest):
+        """Return the samples before and after ``t_ns``, its fraction and the length [s].
+
+        The interval around ``t_ns``, the last one up to ``newest`` past it (the
+        fraction then exceeds 1), the first one before the oldest (fraction 0: the
+        oldest is held).
+        """
+        samples = self.samples
+        stamps = samples.stamps
+        upper = min(bisect_left(stamps, t_ns, samples.start + 1, newest + 1), newest)
+        t0, t1 = stamps[upper - 1], stamps[upper]
+        values = samples.values
+        return values[upper - 1], values[upper], max(t_ns - t0, 0) / (t1 - t0), (t1 - t0) * 1e-9
+
     def _inputs(self, t_ns, known_ns, newest):
-        values, slopes, interval = self.samples.interpolate(t_ns, newest)
-        params = self.airfoil
-        cubic = self.cubic and interval is not None
-        if self.mode == 'stamped':
-            alpha, mach = values[0], values[1]
-            if self.derivative_q:
-                return alpha, slopes[0] * params.chord / (mach * params.speed_of_sound), mach
+        config, params = self.config, self.airfoil
+        samples = self.samples
+        if newest == samples.start:                 # one sample: held, no slopes
+            values = samples.values[newest]
+            if config.mode == 'stamped':
+                alpha, mach = values[0], values[1]
+                return alpha, 0.0 if config.derivative_q else values[2], mach
+            mach = config.fixed_mach or self.mach.value_at(known_ns)
+            theta, theta_dot, _, h_dot = values
+            return joint_inputs(theta, 0.0 if theta_dot != theta_dot else theta_dot,
+                                0.0 if h_dot != h_dot else h_dot, mach, params.chord,
+                                params.speed_of_sound, config.pitch_axis,
+                                config.alpha_offset) + (mach,)
+        before, after, s, h = self._interval(t_ns, newest)
+        cubic = config.interpolation == 'hermite'
+        if config.mode == 'stamped':
+            mach = linear(s, h, before[1], after[1])[0]
+            rate_scale = params.speed_of_sound / params.chord    # alpha_dot = q M a / c
+            if config.derivative_q:
+                alpha, alpha_dot = linear(s, h, before[0], after[0])
+                return alpha, alpha_dot / (mach * rate_scale), mach
             if not cubic:
-                return alpha, values[2], mach
-            # alpha_dot = q V / c at each sample; q = alpha_dot c / V at the instant.
-            weight, h, (alpha0, mach0, q0), (alpha1, mach1, q1) = interval
-            rate_scale = params.speed_of_sound / params.chord
-            alpha, alpha_dot = hermite(weight, h, alpha0, q0 * mach0 * rate_scale,
-                                       alpha1, q1 * mach1 * rate_scale)
+                return linear(s, h, before[0], after[0])[0], linear(
+                    s, h, before[2], after[2])[0], mach
+            alpha, alpha_dot = hermite(s, h, before[0], before[2] * before[1] * rate_scale,
+                                       after[0], after[2] * after[1] * rate_scale)
             return alpha, alpha_dot / (mach * rate_scale), mach
-        mach = self.fixed_mach or self.mach.value_at(known_ns)
-        theta, theta_dot, _, h_dot = values
-        if theta_dot != theta_dot:                  # NaN: no velocity in the messages
-            theta_dot = slopes[0]
-        elif cubic:
-            weight, h, before, after = interval
-            theta, theta_dot = hermite(weight, h, before[0], before[1], after[0], after[1])
-        if h_dot != h_dot:
-            h_dot = slopes[2]
-        elif cubic:
-            weight, h, before, after = interval
-            h_dot = hermite(weight, h, before[2], before[3], after[2], after[3])[1]
+        mach = config.fixed_mach or self.mach.value_at(known_ns)
+        theta, theta_dot = self._joint(s, h, before[0], before[1], after[0], after[1], cubic)
+        h_dot = self._joint(s, h, before[2], before[3], after[2], after[3], cubic)[1]
         alpha, q = joint_inputs(theta, theta_dot, h_dot, mach, params.chord,
-                                params.speed_of_sound, self.pitch_axis, self.alpha_offset)
+                                params.speed_of_sound, config.pitch_axis, config.alpha_offset)
         return alpha, q, mach
+
+    @staticmethod
+    def _joint(s, h, p0, d0, p1, d1, cubic):
+        """Position and rate of one joint: Hermite with its velocities, else linear."""
+        if d0 != d0 or d1 != d1:                    # NaN: no velocity in the messages
+            return linear(s, h, p0, p1)
+        if cubic:
+            return hermite(s, h, p0, d0, p1, d1)
+        return linear(s, h, p0, p1)[0], linear(s, h, d0, d1)[0]
+
+
+class LatencyBudget:
+    """Latency of the stamped samples (receive time - stamp): percentiles and late share.
+
+    Parameters
+    ----------
+    delay_ns : int
+        The input delay: a sample later than this is an underrun (or a correction).
+    histogram : callable
+        Makes an empty histogram with ``add(ns)``, ``percentile_us(p)``, ``count``,
+        ``clear()`` (``timing.Histogram``).
+    """
+
+    def __init__(self, delay_ns, histogram):
+        self.delay_ns = delay_ns
+        self.total, self.window = histogram(), histogram()
+        self.late_total = self.late_window = 0
+
+    def add(self, latency_ns):
+        """Count one sample's latency [ns]."""
+        self.total.add(latency_ns)
+        self.window.add(latency_ns)
+        if latency_ns > self.delay_ns:
+            self.late_total += 1
+            self.late_window += 1
+
+    def figures(self):
+        """Window and since-start percentiles [ms] and late shares [%]; starts a new window."""
+        values = {}
+        for suffix, histogram, late in (('', self.window, self.late_window),
+                                        ('_total', self.total, self.late_total)):
+            for name, percent in (('p50', 50), ('p99', 99), ('p999', 99.9)):
+                values[f'input_latency_{name}_ms{suffix}'] = round(
+                    histogram.percentile_us(percent) * 1e-3, 3)
+            values[f'input_later_than_delay_percent{suffix}'] = (
+                round(100.0 * late / histogram.count, 3) if histogram.count else 'n/a')
+        self.warning = self._warning(self.window, self.late_window)
+        self.window.clear()
+        self.late_window = 0
+        return values
+
+    warning = None      # the last window's WARN text, or None
+
+    def _warning(self, histogram, late):
+        if not histogram.count or late <= 0.01 * histogram.count:
+            return None
+        covered = 100.0 * (1.0 - late / histogram.count)
+        return (f'input_delay {self.delay_ns * 1e-6:g} ms covers {covered:.1f} % of samples; '
+                f'{histogram.percentile_us(99.9) * 1e-3 + 0.001:.3f} ms would cover 99.9 %')

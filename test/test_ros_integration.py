@@ -24,7 +24,7 @@ from airfoil_ros.bag.record import AIRLOADS_FIELDS
 from airfoil_ros.bag.replay import compare
 from airfoil_ros.model.loads import dynamic_pressure
 from airfoil_ros.nodes.airloads_node import AirloadsNode
-from airfoil_ros.nodes.motion_node import MOTION_PARAMETERS
+from airfoil_ros.nodes.motion_node import motion_defaults
 from airfoil_ros.nodes.parameters import defaults, PARAMETERS
 from airfoil_ros.nodes.section_parameters import SECTION_PARAMETERS
 from diagnostic_msgs.msg import DiagnosticArray
@@ -137,7 +137,7 @@ def test_launch_files_name_installed_files_executables_and_declared_parameters(
     cfg.read(ROOT / 'setup.cfg')
     assert cfg['install']['install_scripts'] == '$base/lib/airfoil_ros'   # where launch looks
     declared = {'airloads_node': {spec.name for spec in PARAMETERS},
-                'motion_node': set(MOTION_PARAMETERS),
+                'motion_node': set(motion_defaults()),
                 'section_node': {spec.name for spec in SECTION_PARAMETERS}}
     nodes = _launch_nodes(path)
     assert nodes

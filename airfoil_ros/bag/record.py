@@ -6,10 +6,12 @@ Shared by the node (live logging), ``cases`` (bags written offline) and ``replay
 """
 
 import json
+import struct
 
 from airfoil_ros import __version__
 from airfoil_ros.bag.rosbag2 import TemplateSerializer
 from geometry_msgs.msg import WrenchStamped
+from rclpy.serialization import serialize_message
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
 
@@ -43,6 +45,37 @@ def _assign_wrench(message, values):
      wrench.torque.x, wrench.torque.y, wrench.torque.z) = values
 
 
+def joint_state_cdr(message):
+    """Canonical CDR bytes of a JointState: rclpy's serialization without its trailing bytes.
+
+    ``serialize_message`` appends 4-8 bytes past the CDR data when a trailing
+    sequence (``effort``) is empty; strict readers (rosbags) refuse those. The end
+    of the data is found by walking the message's layout (CDR aligns each field
+    to its size, counted from after the 4-byte encapsulation header).
+    """
+    raw = serialize_message(message)
+    unpack = struct.Struct('<I').unpack_from
+
+    def aligned(pos, size):
+        return 4 + (pos - 4 + size - 1) // size * size
+
+    pos = 12                                        # header, stamp (sec, nanosec)
+    pos += 4 + unpack(raw, pos)[0]                  # frame_id
+    pos = aligned(pos, 4)
+    count = unpack(raw, pos)[0]
+    pos += 4
+    for _ in range(count):                          # name
+        pos = aligned(pos, 4)
+        pos += 4 + unpack(raw, pos)[0]
+    for _ in range(3):                              # position, velocity, effort
+        pos = aligned(pos, 4)
+        count = unpack(raw, pos)[0]
+        pos += 4
+        if count:
+            pos = aligned(pos, 8) + 8 * count
+    return raw[:pos]
+
+
 def log_topics(input_topics, airloads_topic, qos, wrench_topic=None, fields=AIRLOADS_FIELDS):
     """Build the BagWriter topics for the inputs and the combined message, with fast CDR encoders.
 
@@ -50,15 +83,15 @@ def log_topics(input_topics, airloads_topic, qos, wrench_topic=None, fields=AIRL
     type. Fixed-size
     messages are patched into pre-serialized CDR, so the writer thread spends
     about a microsecond a message instead of twelve; the stamped inputs
-    (JointState) are logged as received.
+    (JointState) are logged as received, in canonical CDR (``joint_state_cdr``).
     """
     scalar = TemplateSerializer(Float64(), lambda m, v: setattr(m, 'data', v[0]), 1)
     loads = TemplateSerializer(airloads_message(0, (), fields), lambda m, v: setattr(
         m, 'position', list(v)), len(fields), stamped=True)
     types = input_topics if isinstance(input_topics, dict) else dict.fromkeys(
         input_topics, Float64)
-    topics = {topic: (Float64, qos, lambda value: scalar((value,)))
-              if kind is Float64 else (kind, qos, None) for topic, kind in types.items()}
+    encoders = {Float64: lambda value: scalar((value,)), JointState: joint_state_cdr}
+    topics = {topic: (kind, qos, encoders.get(kind)) for topic, kind in types.items()}
     topics[airloads_topic] = (JointState, qos, lambda item: loads(item[1], item[0]))
     if wrench_topic is not None:       # item: (tick_ns, SectionWrench)
         wrench = TemplateSerializer(wrench_message(), _assign_wrench, 6, stamped=True)
@@ -67,16 +100,26 @@ def log_topics(input_topics, airloads_topic, qos, wrench_topic=None, fields=AIRL
 
 
 def run_metadata(airfoil, rate_hz, initial, q_source, node_parameters, from_tick_ns=0,
-                 stall=None):
+                 stall=None, inputs=None):
     """Build the ``airfoil_ros`` metadata record: everything a replay needs.
 
-    ``stall`` (StallParams or None) is stored whole (its table's polars as given), so
-    a replay rebuilds the stall model without the table file.
+    ``stall`` (StallParams or None, fixed for a run) is stored whole (its
+    constants and its table's polars as given) in the run's first record
+    (``from_tick_ns`` 0), so a replay rebuilds the stall model the run used without
+    the table file; later records (parameter changes) refer to it, so that a
+    large table is not written again at every change. ``inputs`` is the
+    validated ``InputConfig`` of the input path.
     """
-    return {
+    record = {
         'package_version': __version__, 'from_tick_ns': str(from_tick_ns),
         'rate_hz': repr(float(rate_hz)), 'initial': initial, 'q_source': q_source,
         'airfoil_params': json.dumps(airfoil.to_dict()),
-        'stall_params': json.dumps(None if stall is None else stall.to_dict()),
         'node_parameters': json.dumps(node_parameters),
     }
+    if from_tick_ns:
+        record['stall_params_from_tick_ns'] = '0'
+    else:
+        record['stall_params'] = json.dumps(None if stall is None else stall.to_dict())
+    if inputs is not None:
+        record['input_config'] = json.dumps(inputs.to_dict())
+    return record

@@ -22,10 +22,13 @@ from airfoil_ros.bag.columns import Columns, scan
 from airfoil_ros.bag.reader import read_messages
 from airfoil_ros.bag.record import AIRLOADS_FIELDS
 from airfoil_ros.bag.rosbag2 import BagError
-from airfoil_ros.inputs import AlignedInputs, step_periods
-from airfoil_ros.model import AirfoilParams, ModelInputError, simulate
+from airfoil_ros.inputs import InputConfig
+from airfoil_ros.model import AirfoilParams, simulate
 from airfoil_ros.model.loads import section_wrench
-from airfoil_ros.model.stall import build_model, simulate_stall, StallParams
+from airfoil_ros.model.stall import simulate_stall, StallParams
+from airfoil_ros.nodes.input_subscriptions import input_config
+from airfoil_ros.nodes.parameters import defaults
+from airfoil_ros.stepping import RunConfig, Stepper
 import numpy as np
 
 LOAD_NAMES = ('cn', 'cm', 'cc', 'cd')
@@ -47,12 +50,28 @@ class Recording:
 
 
 def node_parameters(config):
-    """Return the node parameter values of an ``airfoil_ros`` metadata record (with defaults)."""
-    values = {'input_mode': 'topics', 'input_delay': 0.0, 'pitch_joint': 'pitch',
-              'plunge_joint': '', 'pitch_axis': 0.25, 'alpha_offset': 0.0, 'mach': 0.0,
-              'underrun_policy': 'hold', 'input_timeout': 0.5, 'interpolation': 'linear'}
+    """Return the node parameter values of an ``airfoil_ros`` metadata record.
+
+    Parameters a log predates take the node's defaults (``parameters.defaults``):
+    replay keeps no defaults of its own.
+    """
+    values = defaults()
     values.update(json.loads(config['node_parameters']))
     return values
+
+
+def run_config(config, first):
+    """Rebuild the RunConfig of an ``airfoil_ros`` metadata record (``first``: the run's first).
+
+    The validated ``input_config`` the node logged, or (older logs) the one its
+    parameters give through the node's own ``input_config``.
+    """
+    logged = config.get('input_config')
+    inputs = (InputConfig.from_dict(json.loads(logged)) if logged
+              else input_config(node_parameters(config)))
+    return RunConfig(airfoil=_airfoil(config), rate_hz=float(config['rate_hz']),
+                     initial=config['initial'], inputs=inputs,
+                     stall=_stall_params(config if 'stall_params' in config else first))
 
 
 def find_topic(names, name, namespace=None):
@@ -107,44 +126,79 @@ def _airfoil(config):
     return AirfoilParams.from_dict(json.loads(config['airfoil_params']))
 
 
-def replay_inputs(recording):
-    """Recompute each step's (alpha, q, mach) from the logged samples; (N, 3) array.
+def replay_run(recording):
+    """Re-run every logged tick through ``stepping.Stepper``, as the node ran it.
 
-    ``topics`` mode has no stamped samples: its recorded inputs are returned.
-    A step sees the samples received by the tick that took it (its log time), as
-    the node's did, at the instant it is stamped with (a late tick's missed
-    periods, a ``wait`` for samples); NaN where the input path had nothing to
-    give (the node published nothing then).
+    Returns (inputs, loads): (N, 3) alpha, q, mach and (N, 4) cn, cm, cc, cd per
+    logged step, NaN where the replay gave no step. Each tick takes the
+    configuration changes and resets logged at it and sees the samples received
+    before it (their log times); in the stamped modes it steps the instants it
+    logged (so ``wait``'s late instants are its own), and extrapolation, the
+    corrections of a late sample and the clipping to the limits are re-run.
+    ``topics`` mode steps the recorded inputs.
     """
-    if recording.mode == 'topics':
-        return recording.values[:, :3]
     changes = sorted(recording.configs, key=lambda item: item[0])
-    values = node_parameters(changes[0][1])
-    aligned = AlignedInputs.from_parameters(values, _airfoil(changes[0][1]))
-    samples, receives = _samples(recording, values)
-    mach = recording.inputs.get('mach')
-    mach_receives = mach.log_ns.tolist() if mach is not None else []
-    mach_values = mach.position[:, 0].tolist() if mach is not None else []
-    out = np.full((len(recording.stamps_ns), 3), np.nan)
-    push, push_mach = aligned.samples.push, aligned.mach.push
-    j = m = 0
-    pending = 1
-    for i, (tick, instant) in enumerate(zip(recording.stamps_ns.tolist(),
-                                            _instants(recording).tolist())):
-        while pending < len(changes) and changes[pending][0] <= tick:
-            aligned.configure_from(node_parameters(changes[pending][1]),
-                                   _airfoil(changes[pending][1]))
-            pending += 1
-        while j < len(receives) and receives[j] < tick:
-            push(samples[j][0], receives[j], samples[j][1], math.inf)
-            j += 1
-        while m < len(mach_receives) and mach_receives[m] < tick:
-            push_mach(mach_receives[m], mach_values[m])
-            m += 1
-        result = aligned.inputs_at(instant, tick)
-        if result is not None:
-            out[i] = result
-    return out
+    first = changes[0][1]
+    runs = {tick: run_config(data, first) for tick, data in changes[1:]}
+    stepper = Stepper(run_config(first, first))
+    ticks = recording.stamps_ns.tolist()
+    instants = _instants(recording).tolist()
+    recorded = recording.values[:, :3].tolist()
+    rows_of = {}
+    for row, tick in enumerate(ticks):
+        rows_of.setdefault(tick, []).append(row)
+    feed = _SampleFeed(recording, stepper.aligned, first)
+    inputs = np.full((len(ticks), 3), np.nan)
+    loads = np.full((len(ticks), 4), np.nan)
+    resets = set(recording.resets)
+    for tick in sorted(set(rows_of) | set(runs) | resets):
+        feed.until(tick)
+        run, reset, rows = runs.get(tick), tick in resets, rows_of.get(tick, [])
+        if stepper.aligned is None:
+            for k, row in enumerate(rows or [None]):
+                steps = stepper.tick(tick, run=run if k == 0 else None,
+                                     reset=reset and k == 0,
+                                     topic_inputs=None if row is None else recorded[row])
+                for step in steps:
+                    inputs[row], loads[row] = step.values[:3], step.values[3:7]
+            continue
+        row_of = {instants[row]: row for row in rows}
+        for step in stepper.tick(tick, run=run, reset=reset,
+                                 instants=[instants[row] for row in rows]):
+            row = row_of[step.instant_ns]
+            inputs[row], loads[row] = step.values[:3], step.values[3:7]
+    return inputs, loads
+
+
+class _SampleFeed:
+    """Push the logged samples (and ``mach`` topic values) into a replay's AlignedInputs."""
+
+    def __init__(self, recording, aligned, config):
+        self.aligned = aligned
+        if aligned is None:
+            self.samples, self.receives, self.mach = [], [], []
+            return
+        self.samples, self.receives = _samples(recording, node_parameters(config),
+                                               aligned.config)
+        mach = recording.inputs.get('mach')
+        self.mach = (list(zip(mach.log_ns.tolist(), mach.position[:, 0].tolist()))
+                     if mach is not None else [])
+        self.next_sample = self.next_mach = 0
+
+    def until(self, tick):
+        """Push everything received before ``tick``."""
+        if self.aligned is None:
+            return
+        samples, receives = self.samples, self.receives
+        buffer = self.aligned.samples
+        while self.next_sample < len(receives) and receives[self.next_sample] < tick:
+            stamp, values = samples[self.next_sample]
+            buffer.restart_next = True      # as the node restarted after a clock step
+            buffer.push(stamp, receives[self.next_sample], values, math.inf)
+            self.next_sample += 1
+        while self.next_mach < len(self.mach) and self.mach[self.next_mach][0] < tick:
+            self.aligned.mach.push(*self.mach[self.next_mach])
+            self.next_mach += 1
 
 
 def _instants(recording):
@@ -153,17 +207,16 @@ def _instants(recording):
     return recording.stamps_ns if stamps is None else stamps
 
 
-def _samples(recording, values):
+def _samples(recording, values, config):
     """Return the logged stamped samples as (stamp, values tuple) and receive times."""
     if recording.mode == 'stamped':
         columns = recording.inputs.get('inputs')
-        needed = ('alpha', 'mach') if values['q_source'] == 'derivative' else (
-            'alpha', 'mach', 'q')
+        needed = ('alpha', 'mach') if config.derivative_q else ('alpha', 'mach', 'q')
         picks = [(columns.position, name) for name in needed] if columns else []
     else:
         columns = recording.inputs.get('joint_states')
-        joints = [values['pitch_joint']] + ([values['plunge_joint']]
-                                            if values['plunge_joint'] else [])
+        joints = [config.pitch_joint] + ([config.plunge_joint] if config.plunge_joint
+                                         else [])
         picks = [(array, joint) for joint in joints
                  for array in (columns.position, columns.velocity)] if columns else []
     if columns is None:
@@ -172,87 +225,38 @@ def _samples(recording, values):
     if missing:
         raise BagError(f'logged {recording.mode} inputs lack {missing}')
     table = np.column_stack([array[:, columns.names.index(name)] for array, name in picks])
-    if recording.mode == 'joint_states' and not values['plunge_joint']:
+    if recording.mode == 'joint_states' and not config.plunge_joint:
         table = np.column_stack([table, np.zeros((len(table), 2))])
     rows = [tuple(row) for row in table.tolist()]
     return list(zip(columns.stamp_ns.tolist(), rows)), columns.log_ns.tolist()
 
 
 def replay_loads(recording, inputs=None):
-    """Recompute the loads of every recorded tick from ``inputs``; return an (N, 4) array.
+    """Recompute the loads of a ``topics`` run with one configuration; an (N, 4) array.
 
-    ``inputs`` defaults to the recorded (alpha, q, mach). Without configuration
-    changes each reset-delimited segment is one vectorized ``simulate``;
-    otherwise the ticks are stepped one by one exactly as the node did (new
-    parameters carry the lags over; the step of the tick taking a new rate
-    spans the old rate's periods).
+    ``inputs`` defaults to the recorded (alpha, q, mach). Each reset-delimited
+    segment is one vectorized ``simulate`` (``replay_run`` steps tick by tick).
     """
     ticks, stamps = recording.stamps_ns, _instants(recording)
     values = recording.values[:, :3] if inputs is None else inputs
-    if len(recording.configs) == 1:
-        data = recording.configs[0][1]
-        params = _airfoil(data)
-        stall = _stall_params(data)
-        starts = sorted({0, *np.searchsorted(ticks, recording.resets).tolist()} - {len(stamps)})
-        out = np.empty((len(stamps), 4))
-        for begin, end in zip(starts, starts[1:] + [len(stamps)]):
-            t = (stamps[begin:end] - stamps[begin]) * 1e-9
-            segment = values[begin:end]
-            inputs = (t, segment[:, 0], segment[:, 1], segment[:, 2], data['initial'])
-            out[begin:end] = np.column_stack(simulate(params, *inputs) if stall is None
-                                             else simulate_stall(params, stall, *inputs))
-        return out
-    return _replay_stepwise(recording, values)
+    data = recording.configs[0][1]
+    params = _airfoil(data)
+    stall = _stall_params(data)
+    starts = sorted({0, *np.searchsorted(ticks, recording.resets).tolist()} - {len(stamps)})
+    out = np.empty((len(stamps), 4))
+    for begin, end in zip(starts, starts[1:] + [len(stamps)]):
+        t = (stamps[begin:end] - stamps[begin]) * 1e-9
+        segment = values[begin:end]
+        inputs = (t, segment[:, 0], segment[:, 1], segment[:, 2], data['initial'])
+        out[begin:end] = np.column_stack(simulate(params, *inputs) if stall is None
+                                         else simulate_stall(params, stall, *inputs))
+    return out
 
 
 def _stall_params(data):
     # Older logs have no stall record: attached model.
     values = json.loads(data.get('stall_params', 'null'))
     return None if values is None else StallParams.from_dict(values)
-
-
-def _replay_stepwise(recording, inputs):
-    # As the node: a tick first takes its configuration change and reset, then steps
-    # its instants with the period and dt in force before the change; the new dt
-    # applies from the next tick on.
-    changes = sorted(recording.configs, key=lambda item: item[0])
-    resets = set(recording.resets)
-    stamped = recording.mode != 'topics'
-    out = np.empty((len(recording.stamps_ns), 4))
-    model, period, previous, pending = None, None, None, 0
-    current_tick, elapsed_period, new_rate = None, None, None
-    rows = zip(recording.stamps_ns.tolist(), _instants(recording).tolist(), inputs.tolist())
-    for i, (tick, stamp, row) in enumerate(rows):
-        if tick != current_tick:
-            if new_rate is not None:
-                model.dt = 1.0 / new_rate
-            current_tick, elapsed_period, new_rate = tick, period, None
-            while pending < len(changes) and changes[pending][0] <= tick:
-                data = changes[pending][1]
-                new_rate = float(data['rate_hz'])
-                period = round(1e9 / new_rate)
-                state = model.state if model is not None else None
-                model = build_model(_airfoil(data),
-                                    model.dt if model is not None else 1.0 / new_rate,
-                                    data['initial'], _stall_params(data))
-                try:
-                    model.state = state
-                except ModelInputError:
-                    model.reset()
-                pending += 1
-            elapsed_period = elapsed_period or period      # the first tick: its own rate
-            if tick in resets:
-                model.reset()
-                previous = None
-        if previous is None:
-            periods = 1
-        elif stamped:
-            periods = step_periods(stamp - previous, elapsed_period)
-        else:
-            periods = max(1, round((stamp - previous) / elapsed_period))
-        out[i] = model.step(row[0], row[1], row[2], periods)
-        previous = stamp
-    return out
 
 
 def compare(path, namespace=None):
@@ -262,9 +266,10 @@ def compare(path, namespace=None):
     q, mach). Non-finite recorded values make their error NaN (a failure).
     """
     recording = read_recording(path, namespace)
-    inputs = replay_inputs(recording)
-    replayed = replay_loads(recording, np.where(np.isnan(inputs), recording.values[:, :3],
-                                                inputs))
+    if recording.mode == 'topics' and len(recording.configs) == 1:
+        inputs, replayed = recording.values[:, :3], replay_loads(recording)
+    else:
+        inputs, replayed = replay_run(recording)
     errors = {}
     if recording.mode != 'topics':
         for column, name in enumerate(INPUT_NAMES):

@@ -21,14 +21,41 @@ import threading
 import time
 
 from airfoil_ros.inputs import (
-    AlignedInputs, ClockError, InputError, joint_sample, stamped_sample, step_periods,
+    AlignedInputs, ClockError, input_limit_error, InputConfig, InputError, joint_sample,
+    stamped_sample,
 )
 from airfoil_ros.model import nondimensional_pitch_rate
+from airfoil_ros.model.kinematics import joint_inputs
 from airfoil_ros.nodes.parameters import input_error
+from airfoil_ros.stepping import step_periods
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
 
 TOPIC_INPUTS = ('alpha', 'q', 'mach')
+
+
+def input_config(values):
+    """Build the validated InputConfig from the airloads node's parameter values."""
+    return InputConfig(
+        mode=values['input_mode'], delay_ns=round(values['input_delay'] * 1e9),
+        clock_tolerance_ns=round(values['clock_tolerance'] * 1e9),
+        underrun_policy=values['underrun_policy'],
+        wait_limit_ns=round(values['input_timeout'] * 1e9),
+        interpolation=values['interpolation'],
+        extrapolation_limit_ns=round(values.get('extrapolation_limit', 0.01) * 1e9),
+        derivative_q=values['q_source'] == 'derivative', pitch_joint=values['pitch_joint'],
+        plunge_joint=values['plunge_joint'], pitch_axis=float(values['pitch_axis']),
+        alpha_offset=float(values['alpha_offset']), fixed_mach=float(values['mach']),
+        alpha_limit=float(values['alpha_limit']), q_limit=float(values['q_limit']))
+
+
+def joint_inputs_error(config, sample, mach, airfoil):
+    """Why a joint sample's own alpha or q is beyond its limit, or None."""
+    theta, theta_dot, _, h_dot = sample
+    alpha, q = joint_inputs(theta, 0.0 if theta_dot != theta_dot else theta_dot,
+                            0.0 if h_dot != h_dot else h_dot, mach, airfoil.chord,
+                            airfoil.speed_of_sound, config.pitch_axis, config.alpha_offset)
+    return input_limit_error(config, alpha, q)
 
 
 class _Latch:
@@ -79,8 +106,8 @@ class InputSubscriptions:
             subscriptions = {name: (JointState if name == 'joint_states' else Float64, name)
                              for name in names}
         self.latches = {name: _Latch() for name in names}
-        self.aligned = None if self.mode == 'topics' else AlignedInputs.from_parameters(
-            node.parameter_values(), node.config.airfoil)
+        self.aligned = None if self.mode == 'topics' else AlignedInputs(
+            input_config(node.parameter_values()), node.config.airfoil)
         self.subscriptions = {
             name: node.create_subscription(kind, topic, self._callback(name), qos)
             for name, (kind, topic) in subscriptions.items()}
@@ -94,7 +121,8 @@ class InputSubscriptions:
         """Take a new configuration's airfoil and kinematics, keeping the samples."""
         if self.aligned is not None:
             with self._lock:
-                self.aligned.configure_from(self._node.parameter_values(), config.airfoil)
+                self.aligned.configure(input_config(self._node.parameter_values()),
+                                       config.airfoil)
 
     def _callback(self, name):
         latch = self.latches[name]
@@ -133,22 +161,28 @@ class InputSubscriptions:
                     self.aligned.mach.push(receive_ns, value)
             return value
         stamp_ns = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+        aligned = self.aligned
         if self.mode == 'stamped':
-            sample = stamped_sample(msg.name, msg.position, config.q_source == 'derivative')
+            sample = stamped_sample(msg.name, msg.position, msg.velocity,
+                                    aligned.config.derivative_q)
             for input_name, value in zip(('alpha', 'mach', 'q'), sample):
                 error = input_error(config, input_name, value)
                 if error:
                     raise InputError(error)
         else:
-            inputs = config.inputs
+            inputs = aligned.config
             sample = joint_sample(msg.name, msg.position, msg.velocity, inputs.pitch_joint,
                                   inputs.plunge_joint)
+            mach = inputs.fixed_mach or aligned.mach.value_at(receive_ns + 1)
+            if mach:                # the sample's own alpha and q within their limits
+                error = joint_inputs_error(inputs, sample, mach, config.airfoil)
+                if error:
+                    raise InputError(error)
             if not self._velocity_noted and any(v != v for v in sample[1::2]):
                 self._velocity_noted = True
                 self._node.get_logger().info(
                     'joint_states without velocity: joint rates from the stamped positions')
-        self.aligned.samples.push(stamp_ns, receive_ns, sample,
-                                  config.inputs.clock_tolerance_ns)
+        aligned.samples.push(stamp_ns, receive_ns, sample, aligned.config.clock_tolerance_ns)
         return sample
 
     # --- the tick's input part --------------------------------------------------------
@@ -166,7 +200,9 @@ class InputSubscriptions:
         config = self._node.config
         if self.aligned is not None:
             with self._lock:
-                due = self.aligned.due(tick_ns, periods, period_ns)
+                instants = self.aligned.due(tick_ns, periods, period_ns)
+                due = [(instant, self.aligned.inputs_at(instant, tick_ns)[:3])
+                       for instant in instants]
             self._check_stale(latches)
             if not due and self.aligned.evaluations == 0:
                 self._note_waiting(list(latches))
@@ -236,11 +272,11 @@ class InputSubscriptions:
         values['input_mode'] = self.mode
         aligned = self.aligned
         if aligned is not None:
-            values['input_delay_s'] = aligned.delay_ns * 1e-9
+            values['input_delay_s'] = aligned.config.delay_ns * 1e-9
             values['input_underruns'] = aligned.underruns
             values['input_underrun_max_ms'] = round(aligned.underrun_max_ns * 1e-6, 3)
-            values['underrun_policy'] = aligned.underrun_policy
-            if aligned.underrun_policy == 'wait':
+            values['underrun_policy'] = aligned.config.underrun_policy
+            if aligned.config.underrun_policy == 'wait':
                 values['input_waited'] = aligned.waited
                 values['input_wait_max_ms'] = round(aligned.wait_max_ns * 1e-6, 3)
                 values['input_wait_dropped'] = aligned.wait_dropped

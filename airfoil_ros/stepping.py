@@ -1,0 +1,248 @@
+# Copyright 2026 airfoil_ros developers
+# SPDX-License-Identifier: Apache-2.0
+"""One tick of the airloads node, without ROS: the node and ``replay`` both run it.
+
+A tick (``Stepper.tick``) takes, in this order:
+
+1. a new configuration (``RunConfig``): the model is rebuilt with the lags carried
+   over; the tick's own steps still span the periods of the old rate, the new
+   period applies from the next tick on;
+2. a reset: the model returns to its initial condition;
+3. a correction (``extrapolate``): when samples received since cover instants
+   that were stepped on extrapolated inputs, the model goes back to the
+   checkpoint (the state at the last instant whose inputs came from samples) and
+   re-steps those instants with the true inputs. The loads published for them
+   stay published; the state is the model's state of the motion again;
+4. the tick's instants (``AlignedInputs.due``, or the logged instants in a
+   replay), each stepped from the previous instant (a late tick steps each missed
+   period at its own instant), or with topics one step of the elapsed periods.
+
+A step whose inputs the model refuses is skipped (counted, with the reason); a
+step whose state would become non-finite is undone (counted).
+"""
+
+from contextlib import nullcontext
+from dataclasses import dataclass
+from typing import NamedTuple, Optional
+
+from airfoil_ros.inputs import AlignedInputs, InputConfig
+from airfoil_ros.model import AirfoilParams, ModelInputError
+from airfoil_ros.model.stall import build_model, StallParams
+
+# Instants a correction re-steps at most (100 instants: ~1 ms of CPU at 1 kHz); an
+# underrun longer than that keeps its extrapolated state (counted).
+CORRECTION_CAPACITY = 100
+
+
+def step_periods(interval_ns, period_ns):
+    """Return the model's ``periods`` for a step of ``interval_ns`` (an int when whole).
+
+    The instants of the stamped modes are on the tick grid, so a step spans whole
+    periods, except across a rate change (old grid to new).
+    """
+    whole, rest = divmod(interval_ns, period_ns)
+    return whole if rest == 0 and whole >= 1 else interval_ns / period_ns
+
+
+@dataclass(frozen=True)
+class RunConfig:
+    """What a tick needs: model parameters, rate, initial condition, stall, input path."""
+
+    airfoil: AirfoilParams
+    rate_hz: float
+    initial: str
+    inputs: InputConfig
+    stall: Optional[StallParams]
+
+    @property
+    def period_ns(self):
+        """Tick period [ns]."""
+        return round(1e9 / self.rate_hz)
+
+
+class Step(NamedTuple):
+    """One stepped instant: its stamp, (alpha, q, mach, cn, cm, cc, cd, ...) and input age."""
+
+    instant_ns: int
+    values: tuple
+    beyond_ns: int          # how far past the newest received sample (0: covered)
+
+
+class Stepper:
+    """The model and the input alignment of one run, ticked by the node or by replay.
+
+    Parameters
+    ----------
+    run : RunConfig
+    lock : context manager, optional
+        Held while the stamped samples are read (the node's receive callbacks
+        take it to push them).
+
+    Attributes
+    ----------
+    counts : dict
+        ``extrapolated`` instants (``extrapolated_held``: further than the limit),
+        ``corrections`` and ``corrected_instants``, ``corrections_abandoned``
+        (underruns longer than ``CORRECTION_CAPACITY``), ``inputs_clipped``,
+        ``step_errors``, ``states_restored``.
+    """
+
+    def __init__(self, run, lock=None):
+        self.run = run
+        self.model = build_model(run.airfoil, 1.0 / run.rate_hz, run.initial, run.stall)
+        self.aligned = AlignedInputs(run.inputs, run.airfoil) if run.inputs.stamped else None
+        self.lock = lock if lock is not None else nullcontext()
+        self.period_ns = run.period_ns
+        self.last_instant = None
+        self.last_step_error = None
+        self.extrapolation_max_ns = 0
+        self.counts = dict.fromkeys((
+            'extrapolated', 'extrapolated_held', 'corrections', 'corrected_instants',
+            'corrections_abandoned', 'inputs_clipped', 'step_errors', 'states_restored'), 0)
+        self._checkpoint = None     # (model state, last instant) before the provisional steps
+        self._provisional = []      # [(instant, periods)] stepped on extrapolated inputs
+
+    def tick(self, tick_ns, periods=1, run=None, reset=False, instants=None,
+             topic_inputs=None):
+        """Take one tick; return its steps ([Step], possibly empty).
+
+        Parameters
+        ----------
+        tick_ns : int
+            The tick's time on the node's clock [ns].
+        periods : int
+            Periods of the old rate the tick spans (1 on time).
+        run : RunConfig, optional
+            A new configuration taking effect at this tick.
+        reset : bool
+            Return the model to its initial condition first.
+        instants : list of int, optional
+            Stamped modes: the instants to step (replay: the logged ones); default
+            ``AlignedInputs.due``.
+        topic_inputs : (alpha, q, mach), optional
+            ``topics`` mode: the tick's latest inputs (None: nothing to step).
+        """
+        elapsed_ns = self.period_ns
+        new_rate = self._configure(run) if run is not None else None
+        if reset:
+            self.model.reset()
+            self.last_instant = None
+            self._drop_checkpoint()
+            if self.aligned is not None:    # a locked-out ring restarts at the next sample
+                self.aligned.samples.restart_next = True
+        if self.aligned is None:
+            plan = [] if topic_inputs is None else [(tick_ns, (*topic_inputs, 0, False))]
+            correction = None
+        else:
+            with self.lock:
+                correction = self._correction_inputs(tick_ns)
+                if instants is None:
+                    instants = self.aligned.due(tick_ns, periods, elapsed_ns)
+                inputs = [self.aligned.inputs_at(instant, tick_ns) for instant in instants]
+            plan = [(instant, given) for instant, given in zip(instants, inputs)
+                    if given is not None]
+        if correction is not None:
+            self._correct(correction)
+        steps = [step for step in (self._step(instant, given, elapsed_ns)
+                                   for instant, given in plan) if step is not None]
+        if new_rate is not None:
+            self.model.dt = 1.0 / new_rate
+        return steps
+
+    def _configure(self, run):
+        """Take ``run``; return the new rate when it changed, else None."""
+        old, self.run = self.run, run
+        if (run.airfoil, run.rate_hz, run.initial, run.stall) != (
+                old.airfoil, old.rate_hz, old.initial, old.stall):
+            state = self.model.state
+            self.model = build_model(run.airfoil, self.model.dt, run.initial, run.stall)
+            try:
+                self.model.state = state
+            except ModelInputError:      # last Mach outside the new range: start over
+                self.model.reset()
+            self._drop_checkpoint()
+        if self.aligned is not None:
+            self.aligned.configure(run.inputs, run.airfoil)
+        self.period_ns = run.period_ns
+        return run.rate_hz if run.rate_hz != old.rate_hz else None
+
+    def _drop_checkpoint(self):
+        self._checkpoint, self._provisional = None, []
+
+    def _correction_inputs(self, tick_ns):
+        """Return the true inputs of the provisional instants once a sample covers the oldest."""
+        if not self._provisional:
+            return None
+        newest = self.aligned.newest_stamp(tick_ns)
+        if newest is None or newest < self._provisional[0][0]:
+            return None
+        return [self.aligned.inputs_at(instant, tick_ns) for instant, _ in self._provisional]
+
+    def _correct(self, inputs):
+        """Re-step the provisional instants from the checkpoint with ``inputs``."""
+        model = self.model
+        published = model.state, self.last_instant
+        state, last = self._checkpoint
+        checkpoint, provisional = None, []
+        try:
+            model.state = state
+            for (instant, periods), (alpha, q, mach, beyond, _) in zip(self._provisional,
+                                                                       inputs):
+                if beyond and checkpoint is None:
+                    checkpoint = (model.state, last)
+                model.step(alpha, q, mach, periods)
+                last = instant
+                if beyond:
+                    provisional.append((instant, periods))
+        except ModelInputError:             # the true inputs left the valid range
+            model.state, self.last_instant = published
+            self.counts['corrections_abandoned'] += 1
+            self._drop_checkpoint()
+            return
+        self.counts['corrections'] += 1
+        self.counts['corrected_instants'] += len(inputs) - len(provisional)
+        self._checkpoint, self._provisional = checkpoint, provisional
+
+    def _step(self, instant, given, elapsed_ns):
+        """Step the model to ``instant``; return its Step, or None when it was refused."""
+        alpha, q, mach, beyond, clipped = given
+        counts, model = self.counts, self.model
+        last = self.last_instant
+        if self.aligned is None:
+            periods = 1 if last is None else max(1, round((instant - last) / elapsed_ns))
+        else:
+            periods = 1 if last is None else step_periods(instant - last, elapsed_ns)
+        provisional = beyond > 0 and self.run.inputs.underrun_policy == 'extrapolate'
+        good_state = model.state
+        try:
+            loads = model.step(alpha, q, mach, periods)
+        except ModelInputError as error:    # held inputs left a changed valid range
+            counts['step_errors'] += 1
+            self.last_step_error = f'step rejected: {error}'
+            return None
+        self.last_step_error = None         # stepping again: the reason is gone
+        if not all(map(_finite, (*loads, *model.state.z))):
+            model.state = good_state        # never publish nor keep a poisoned state
+            counts['states_restored'] += 1
+            return None
+        self.last_instant = instant
+        counts['inputs_clipped'] += clipped
+        if provisional:
+            counts['extrapolated'] += 1
+            counts['extrapolated_held'] += beyond > self.run.inputs.extrapolation_limit_ns
+            self.extrapolation_max_ns = max(self.extrapolation_max_ns, beyond)
+            if not self._provisional:
+                self._checkpoint = (good_state, last)
+            self._provisional.append((instant, periods))
+            if len(self._provisional) > CORRECTION_CAPACITY:
+                counts['corrections_abandoned'] += 1
+                self._drop_checkpoint()
+        values = (alpha, q, mach, *loads)
+        extra = getattr(model, 'extra_values', None)
+        if extra is not None:
+            values += tuple(extra)
+        return Step(instant, values, beyond)
+
+
+def _finite(value):
+    return value - value == 0.0

@@ -1,0 +1,185 @@
+# Copyright 2026 airfoil_ros developers
+# SPDX-License-Identifier: Apache-2.0
+"""The shared tick (stepping.Stepper): extrapolate-and-correct, late steps, bad senders."""
+
+import math
+
+from airfoil_ros.inputs import InputConfig, SAMPLE_CAPACITY
+from airfoil_ros.model import AirfoilParams, Model
+from airfoil_ros.stepping import CORRECTION_CAPACITY, RunConfig, Stepper
+import numpy as np
+import pytest
+
+MS = 1_000_000
+PARAMS = AirfoilParams(chord=0.3, speed_of_sound=340.3)
+MACH = 0.45
+OMEGA = 60.0                # rad/s: a 9.5 Hz pitch oscillation
+
+
+def run_config(policy, interpolation='hermite', delay_ms=2.0, limit_ms=10.0, **overrides):
+    values = {'mode': 'joint_states', 'delay_ns': int(delay_ms * MS),
+              'clock_tolerance_ns': 50 * MS, 'underrun_policy': policy,
+              'wait_limit_ns': 500 * MS, 'interpolation': interpolation,
+              'extrapolation_limit_ns': int(limit_ms * MS), 'derivative_q': False,
+              'pitch_joint': 'pitch', 'plunge_joint': '', 'pitch_axis': 0.25,
+              'alpha_offset': 0.0, 'fixed_mach': MACH, 'alpha_limit': math.pi, 'q_limit': 1.0}
+    values.update(overrides)
+    return RunConfig(airfoil=PARAMS, rate_hz=1000.0, initial='steady',
+                     inputs=InputConfig(**values), stall=None)
+
+
+def motion(t_ns):
+    """Pitch angle [rad] and rate [rad/s] of the sender's motion."""
+    t = t_ns * 1e-9
+    return 0.05 * math.sin(OMEGA * t) + 0.02, 0.05 * OMEGA * math.cos(OMEGA * t)
+
+
+def drive(stepper, receives, ticks, stamps=None):
+    """Tick ``stepper`` every 1 ms; return {instant: values} of every step and each tick's steps.
+
+    Sample i (stamp i ms) is pushed before the first tick after ``receives[i]``.
+    """
+    stamps = stamps if stamps is not None else [i * MS for i in range(len(receives))]
+    order = np.argsort(receives, kind='stable')
+    loads, per_tick, pushed = {}, [], 0
+    for k in range(1, ticks + 1):
+        tick = k * MS
+        while pushed < len(order) and receives[order[pushed]] < tick:
+            i = order[pushed]
+            if i == 0 or stamps[i] > stepper.aligned.samples.stamps[-1]:
+                theta, rate = motion(stamps[i])
+                stepper.aligned.samples.push(stamps[i], receives[i], (theta, rate, 0.0, 0.0),
+                                             50 * MS)
+            pushed += 1
+        steps = stepper.tick(tick)
+        per_tick.append(steps)
+        for step in steps:
+            loads[step.instant_ns] = np.array(step.values)
+    return loads, per_tick
+
+
+def late_burst(count=300, first=100, arrival_ms=126.5):
+    """Return receive times [ns]: 0.2 ms after the stamps, with a stall.
+
+    From sample ``first`` on nothing arrives before ``arrival_ms`` (a stalled
+    sender delivering in order).
+    """
+    receives = [i * MS + 200_000 for i in range(count)]
+    return [max(receive, int(arrival_ms * MS)) if i >= first else receive
+            for i, receive in enumerate(receives)]
+
+
+def test_loads_at_instants_covered_by_samples_equal_waits_loads():
+    receives = late_burst()
+    extrapolated, ticks = drive(Stepper(run_config('extrapolate')), receives, 280)
+    waited, _ = drive(Stepper(run_config('wait')), receives, 280)
+    # Every instant is stepped once either way; extrapolate steps each on time.
+    assert sorted(extrapolated) == sorted(waited)
+    assert all(len(steps) == 1 for steps in ticks[2:])
+    covered = [t for t in extrapolated if not 100 * MS <= t <= 125 * MS]
+    assert len(covered) > 200
+    for instant in covered:
+        np.testing.assert_allclose(extrapolated[instant], waited[instant], rtol=0, atol=1e-12)
+
+
+def test_an_underrun_is_extrapolated_on_time_then_corrected():
+    stepper = Stepper(run_config('extrapolate'))
+    loads, _ = drive(stepper, late_burst(), 140)
+    counts = stepper.counts
+    # Instants 100 .. 124 ms (ticks 102 .. 126 ms) were stepped before their samples
+    # came; the tick at 127 ms has them all.
+    assert counts['extrapolated'] == 25
+    assert counts['extrapolated_held'] == 25 - 10             # past the 10 ms limit
+    assert stepper.extrapolation_max_ns == 25 * MS
+    assert counts['corrections'] == 1 and counts['corrected_instants'] == 25
+    assert counts['corrections_abandoned'] == 0
+    # Within the limit the extrapolated loads are close to the exact ones.
+    on_time = [i * MS + 200_000 for i in range(300)]
+    exact, _ = drive(Stepper(run_config('extrapolate')), on_time, 140)
+    amplitude = np.ptp([value[3] for value in exact.values()])
+    near = [abs(loads[t][3] - exact[t][3]) for t in range(100 * MS, 103 * MS, MS)]
+    assert max(near) < 0.02 * amplitude
+    # After the correction the state is exact: every later load is the exact one.
+    for instant in range(126 * MS, 139 * MS, MS):
+        np.testing.assert_allclose(loads[instant], exact[instant], rtol=0, atol=1e-12)
+
+
+def test_hold_keeps_the_newest_sample_and_never_corrects():
+    stepper = Stepper(run_config('hold'))
+    drive(stepper, late_burst(), 140)
+    assert stepper.counts['corrections'] == 0 and stepper.counts['extrapolated'] == 0
+    assert stepper.aligned.underruns == 25
+
+
+def test_a_sender_that_stops_for_good_holds_at_the_limit_with_bounded_memory():
+    stepper = Stepper(run_config('extrapolate'))
+    receives = [i * MS + 200_000 for i in range(50)]        # then nothing, for 3 s
+    loads, ticks = drive(stepper, receives, 3000)
+    assert all(len(steps) == 1 for steps in ticks[2:])      # on time, every tick
+    assert stepper.counts['extrapolated'] == 3000 - 51
+    assert stepper.counts['corrections_abandoned'] >= 1
+    assert len(stepper._provisional) <= CORRECTION_CAPACITY
+    held = [loads[t] for t in range(100 * MS, 2998 * MS, MS)]
+    assert all(np.array_equal(held[0][:3], value[:3]) for value in held)   # inputs held
+    assert len(stepper.aligned.samples) <= 50
+
+
+def test_stamps_hours_ahead_are_refused_and_the_ticks_go_on():
+    stepper = Stepper(run_config('extrapolate'))
+    samples = stepper.aligned.samples
+    refused = 0
+    for i in range(200):
+        stamp = i * MS + (7_200_000 * MS if i % 10 == 5 else 0)    # every tenth: +2 h
+        theta, rate = motion(i * MS)
+        try:
+            samples.push(stamp, i * MS + 200_000, (theta, rate, 0.0, 0.0), 50 * MS)
+        except ValueError as error:
+            assert 'beyond clock_tolerance = 50 ms' in str(error)
+            refused += 1
+    assert refused == 20 and len(samples) == 180
+    steps = [stepper.tick(k * MS) for k in range(3, 200)]
+    assert all(len(s) == 1 and np.all(np.isfinite(s[0].values)) for s in steps)
+
+
+def test_a_late_tick_steps_every_missed_instant_like_single_ticks():
+    config = run_config('extrapolate')
+    receives = [i * MS + 200_000 for i in range(100)]
+    single, _ = drive(Stepper(config), receives, 60)
+    stepper = Stepper(config)
+    for i in range(100):
+        theta, rate = motion(i * MS)
+        stepper.aligned.samples.push(i * MS, receives[i], (theta, rate, 0.0, 0.0), 50 * MS)
+    late = {}
+    for tick, periods in ((10, 10), (11, 1), (30, 19), (60, 30)):
+        for step in stepper.tick(tick * MS, periods):
+            late[step.instant_ns] = np.array(step.values)
+    assert sorted(late) == sorted(t for t in single if t <= 58 * MS)
+    for instant, values in late.items():
+        np.testing.assert_allclose(values, single[instant], rtol=0, atol=1e-12)
+
+
+def test_a_rate_change_applies_from_the_next_tick_and_a_reset_restarts():
+    config = run_config('hold')
+    stepper = Stepper(config)
+    faster = RunConfig(**{**config.__dict__, 'rate_hz': 2000.0})
+    for i in range(60):
+        theta, rate = motion(i * MS)
+        stepper.aligned.samples.push(i * MS, i * MS, (theta, rate, 0.0, 0.0), 50 * MS)
+    for k in range(3, 10):
+        stepper.tick(k * MS)
+    assert stepper.model.dt == 1e-3
+    steps = stepper.tick(10 * MS, run=faster)
+    assert [s.instant_ns for s in steps] == [8 * MS] and stepper.model.dt == 5e-4
+    assert [s.instant_ns for s in stepper.tick(10 * MS + 500_000)] == [8 * MS + 500_000]
+    first = stepper.tick(11 * MS, reset=True)[0]
+    model = Model(PARAMS, 5e-4)
+    assert first.values[3:] == model.step(*first.values[:3])       # a fresh start
+
+
+@pytest.mark.parametrize('limit', (SAMPLE_CAPACITY,), ids=('capacity',))
+def test_the_ring_capacity_is_documented_in_the_refusal(limit):
+    stepper = Stepper(run_config('extrapolate', delay_ms=1000.0))
+    samples = stepper.aligned.samples
+    with pytest.raises(ValueError, match=f'{limit} samples within'):
+        for i in range(limit + 1):
+            samples.push(i * 10_000, i * 10_000, (0.0, 0.0, 0.0, 0.0), 50 * MS)
