@@ -41,7 +41,7 @@ from std_srvs.srv import Trigger
 START_NS = 1_000_000_000
 SECTION = section_config(section_defaults()).section
 AIRFOIL = AirfoilParams(chord=0.3, speed_of_sound=340.3, mach_min=0.05, mach_max=0.95)
-README = os.path.join(os.path.dirname(__file__), '..', 'README.md')
+PARAMETER_DOCS = os.path.join(os.path.dirname(__file__), '..', 'doc', 'parameters.md')
 
 
 def _stamp(message):
@@ -275,8 +275,8 @@ def test_start_up_with_a_bad_section_names_value_and_limit():
         context.try_shutdown()
 
 
-def test_readme_lists_the_section_parameters():
-    with open(README) as stream:
+def test_parameter_docs_list_the_section_parameters():
+    with open(PARAMETER_DOCS) as stream:
         assert section_markdown_table() in stream.read()
 
 
