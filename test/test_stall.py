@@ -2,16 +2,18 @@
 # SPDX-License-Identifier: Apache-2.0
 """The stall model: closed forms, an ODE-solver reference, the NASA frames, bad input."""
 
+import doctest
 import math
 import warnings
 
 from airfoil_ros.model import (
     AirfoilParams, decay_rates, Model, ModelInputError, ParameterError, simulate,
 )
+from airfoil_ros.model import stall as stall_module
 from airfoil_ros.model.airfoil_table import AirfoilTable, Polar, TableWarning
 from airfoil_ros.model.stall import (
-    _ARRAY_OPS, _FLOAT_OPS, _moment_factor, _time_factors, simulate_stall, StallModel,
-    StallParams, T_M_REATTACHING_FACTOR,
+    _ARRAY_OPS, _FLOAT_OPS, _moment_factor, _time_factors, CONSTANT_NAMES, load_stall_params,
+    simulate_stall, StallModel, StallParams, T_M_REATTACHING_FACTOR,
 )
 from airfoil_ros.tools import stall_cases
 import numpy as np
@@ -21,6 +23,8 @@ from scipy.integrate import solve_ivp
 CHORD, SOUND = 0.61, 340.0
 NACA = stall_cases.naca0012_table()
 STALL = StallParams(NACA)
+# The pitch-rate refinements (S20), (S21) switched on, with large delays.
+REFINED = StallParams(NACA, reattach_delay_deg=4.0, onset_delay_deg=3.0, rate_saturation=0.02)
 PARAMS = AirfoilParams(chord=CHORD, speed_of_sound=SOUND)
 
 
@@ -55,14 +59,16 @@ def run_steps(model, alpha, q, mach):
 
 # --- closed forms ------------------------------------------------------------------------
 
+@pytest.mark.parametrize('refined', (False, True), ids=('base', 'rate-delays'))
 @pytest.mark.parametrize('swing', (0.0, 0.1), ids=('constant-mach', 'varying-mach'))
 @pytest.mark.parametrize('initial', ('steady', 'rest'))
-def test_linear_table_reproduces_the_attached_model(swing, initial):
+def test_linear_table_reproduces_the_attached_model(swing, initial, refined):
     table = linear_table()
     p = table.polars[0]
     params = AirfoilParams(chord=CHORD, speed_of_sound=SOUND, cn_alpha=p.cn_alpha,
                            x_ac=0.25 + p.k0)
-    stall = StallParams(table)
+    stall = StallParams(table, **({k: getattr(REFINED, k) for k in (
+        'reattach_delay_deg', 'onset_delay_deg', 'rate_saturation')} if refined else {}))
     t, alpha, q, mach = pitching(10, 15, 0.1, 0.4, mach_swing=swing)
     attached = simulate(params, t, alpha, q, mach, initial)
     loads = simulate_stall(params, stall, t, alpha, q, mach, initial)
@@ -73,11 +79,11 @@ def test_linear_table_reproduces_the_attached_model(swing, initial):
         np.testing.assert_allclose(c, d, rtol=0, atol=1e-12, err_msg=name)
 
 
-def static_run(alpha_deg, semichords=600.0, mach=0.3):
+def static_run(alpha_deg, semichords=600.0, mach=0.3, stall=STALL):
     """Hold alpha from rest long enough for every lag to settle; return loads, states."""
     w = 2 * mach * SOUND / CHORD
     t = np.linspace(0.0, semichords / w, 3001)
-    return simulate_stall(PARAMS, STALL, t, math.radians(alpha_deg), 0.0, mach, 'rest',
+    return simulate_stall(PARAMS, stall, t, math.radians(alpha_deg), 0.0, mach, 'rest',
                           states=True)
 
 
@@ -91,12 +97,14 @@ def test_steady_onset_angle_is_where_the_potential_cn_reaches_cn1():
     assert static_run(onset_deg + 0.05)[1]['stalled'][-1]
 
 
+@pytest.mark.parametrize('stall', (STALL, REFINED), ids=('base', 'rate-delays'))
 @pytest.mark.parametrize('alpha_deg', (-8.0, 2.0, 6.0, 10.0, 11.0), ids=lambda a: f'{a}deg')
-def test_held_angle_below_onset_returns_the_static_table(alpha_deg):
+def test_held_angle_below_onset_returns_the_static_table(alpha_deg, stall):
+    # (S20), (S21) act only with a pitch rate: held angles return the table with them too.
     p = NACA.polars[0]
     row = int(np.argmin(np.abs(np.degrees(p.alpha) - alpha_deg)))
     assert np.degrees(p.alpha[row]) == pytest.approx(alpha_deg, abs=1e-12)
-    loads, states = static_run(alpha_deg)
+    loads, states = static_run(alpha_deg, stall=stall)
     assert not states['stalled'][-1]
     assert loads.cn[-1] == pytest.approx(p.cn[row], abs=1e-9)
     assert loads.cm[-1] == pytest.approx(p.cm[row], abs=1e-9)
@@ -104,14 +112,15 @@ def test_held_angle_below_onset_returns_the_static_table(alpha_deg):
     assert states['f_moment'][-1] == pytest.approx(p.f[row], abs=1e-9)
 
 
+@pytest.mark.parametrize('stall', (STALL, REFINED), ids=('base', 'rate-delays'))
 @pytest.mark.parametrize('alpha_deg', (12.5, 13.25, 16.0, 19.0, 25.0),
                          ids=lambda a: f'{a}deg')
-def test_held_angle_above_onset_settles_on_the_table_with_the_vortex_gone(alpha_deg):
+def test_held_angle_above_onset_settles_on_the_table_with_the_vortex_gone(alpha_deg, stall):
     # Above onset C_N' = C_N^P stays beyond C_N1 (stalled), tau_v grows past T_vl, so
     # the vortex stops being fed and decays: the model settles on the static table.
     p = NACA.polars[0]
     row = int(np.argmin(np.abs(np.degrees(p.alpha) - alpha_deg)))
-    loads, states = static_run(alpha_deg)
+    loads, states = static_run(alpha_deg, stall=stall)
     assert states['stalled'][-1] and states['tau_v'][-1] > STALL.t_vl
     assert abs(states['cn_vortex'][-1]) < 1e-12
     assert loads.cn[-1] == pytest.approx(p.cn[row], abs=1e-9)
@@ -132,12 +141,13 @@ def test_held_angle_beyond_the_table_holds_its_last_row():
 
 # --- stepper and vectorized solution agree -------------------------------------------------
 
+@pytest.mark.parametrize('stall', (STALL, REFINED), ids=('base', 'rate-delays'))
 @pytest.mark.parametrize('swing', (0.0, 0.04), ids=('constant-mach', 'varying-mach'))
 @pytest.mark.parametrize('initial', ('steady', 'rest'))
-def test_stepper_equals_simulate_stall_through_deep_stall(swing, initial):
+def test_stepper_equals_simulate_stall_through_deep_stall(swing, initial, stall):
     t, alpha, q, mach = pitching(12, 10, 0.1, 0.3, mach_swing=swing)
-    loads, states = simulate_stall(PARAMS, STALL, t, alpha, q, mach, initial, states=True)
-    model = StallModel(PARAMS, STALL, t[1] - t[0], initial)
+    loads, states = simulate_stall(PARAMS, stall, t, alpha, q, mach, initial, states=True)
+    model = StallModel(PARAMS, stall, t[1] - t[0], initial)
     steps = run_steps(model, alpha, q, mach)
     assert states['stalled'].any() and states['cn_vortex'].max() > 0.1
     for name, a, b in zip(('cn', 'cm', 'cc', 'cd'), loads, steps):
@@ -360,10 +370,42 @@ def test_mach_outside_the_table_is_rejected_and_the_state_kept():
     ({'t_vl': float('nan')}, r't_vl = nan must be a finite number > 0'),
     ({'t_f': 'three'}, r"t_f = 'three': expected a number"),
     ({'delta_alpha1_deg': -1.0}, r'delta_alpha1_deg = -1\.0 must be a finite number >= 0'),
-], ids=('negative', 'nan', 'text', 'negative-delay'))
+    ({'reattach_delay_deg': -0.5}, r'reattach_delay_deg = -0\.5 must be a finite number >= 0'),
+    ({'rate_saturation': 0.0}, r'rate_saturation = 0\.0 must be a finite number > 0'),
+], ids=('negative', 'nan', 'text', 'negative-delay', 'negative-rate-delay', 'zero-saturation'))
 def test_bad_stall_parameters_are_rejected(changes, message):
     with pytest.raises(ParameterError, match=message):
         StallParams(NACA, **changes)
+
+
+def test_stall_params_round_trip_exactly_and_older_logs_get_the_older_model():
+    values = REFINED.to_dict()
+    assert set(values) == set(CONSTANT_NAMES) | {'table'}
+    again = StallParams.from_dict(values)
+    assert again.constants() == REFINED.constants()
+    assert again.table.to_dict() == REFINED.table.to_dict()
+    older = {k: v for k, v in STALL.to_dict().items()
+             if k not in ('reattach_delay_deg', 'onset_delay_deg', 'rate_saturation')}
+    assert StallParams.from_dict(older).rate_delays is None      # the model before (S20)
+
+
+def test_table_file_stall_constants_are_loaded(tmp_path):
+    text = stall_cases.data_path('airfoils', 'naca0012.yaml', kind='config').read_text()
+    path = tmp_path / 'fitted.yaml'
+    path.write_text(text + '\nstall_constants:\n  t_p: 2.5\n  onset_delay_deg: 1.25\n')
+    stall = load_stall_params(str(path))
+    assert (stall.t_p, stall.onset_delay_deg) == (2.5, 1.25)
+    bad = tmp_path / 'bad.yaml'
+    bad.write_text(text + '\nstall_constants:\n  t_q: 2.5\n')
+    with pytest.raises(ParameterError, match=r'bad\.yaml: stall_constants has unknown '
+                                             r'names t_q'):
+        load_stall_params(str(bad))
+
+
+def test_simulate_stall_docstring_example_runs():
+    # pytest.ini does not collect doctests: run the module's examples here.
+    failures, tried = doctest.testmod(stall_module, raise_on_error=False)
+    assert tried >= 3 and failures == 0
 
 
 def test_bad_state_is_rejected():

@@ -54,15 +54,22 @@ from typing import NamedTuple, Tuple
 
 from airfoil_ros.model.airfoil_table import AirfoilTable
 from airfoil_ros.model.attached import (
-    _check_initial, _check_samples, _hold_weights, _hold_weights_array, _lfilter_lags,
-    _linear_recurrence, _noncirculatory, AirfoilParams, Airloads, lag_chunks, Model,
-    ModelInputError, ModelState, ParameterError,
+    AirfoilParams, Airloads, AttachedLags, check_initial, check_samples, lag_chunks, Model,
+    ModelInputError, ModelState, noncirculatory, ParameterError,
+)
+from airfoil_ros.model.lags import (
+    filter_lag, hold_weights, hold_weights_array, linear_recurrence,
 )
 import numpy as np
 
-__all__ = ['STALL_FIELDS', 'STALL_STATE_NAMES', 'StallModel', 'StallParams', 'StallState',
-           'build_model', 'load_stall_params', 'simulate_stall']
+__all__ = ['CONSTANT_NAMES', 'STALL_FIELDS', 'STALL_STATE_NAMES', 'StallModel', 'StallParams',
+           'StallState', 'build_model', 'load_stall_params', 'simulate_stall']
 
+# The constants of ``StallParams`` (every field but the table), in order; those that
+# may be 0 (the others must be > 0).
+CONSTANT_NAMES = ('t_p', 't_f', 't_v', 't_vl', 'x_cp_vortex', 'delta_alpha1_deg',
+                  'reattach_delay_deg', 'onset_delay_deg', 'rate_saturation')
+NONNEGATIVE_CONSTANTS = ('delta_alpha1_deg', 'reattach_delay_deg', 'onset_delay_deg')
 STALL_STATE_NAMES = ('cn_prime', 'f_lagged', 'cn_vortex', 'tau_v', 'f_moment')
 # The stall states a node publishes beside the loads (``StallModel.extra_values``).
 STALL_FIELDS = ('f_lagged', 'cn_vortex')
@@ -95,6 +102,18 @@ class StallParams:
         away from alpha0 by ``delta_alpha1 (1 - f'')^(1/4)``. 2.1, Leishman & Crouse's
         value for the NACA 0012 at M 0.3 (the M 0.3 column of their NACA 0012 table,
         as laurapla/BLcode2.0's ``input_NACA0012.m`` lists it).
+    reattach_delay_deg : float
+        Pitch-rate reattachment delay [deg], >= 0 (S20, a refinement; 0: off): while the
+        angle moves toward alpha0, f' is the table's f at alpha_f moved away from alpha0
+        by ``reattach_delay_deg * min(|r| / rate_saturation, 1)``, r = q / 2 the reduced
+        pitch rate.
+    onset_delay_deg : float
+        Pitch-rate separation delay [deg], >= 0 (S20; 0: off): while the angle moves
+        away from alpha0, f' is the table's f at alpha_f moved toward alpha0 by
+        ``onset_delay_deg * min(|r| / rate_saturation, 1)``.
+    rate_saturation : float
+        Reduced pitch rate r0 > 0 at which both delays of (S20) reach their full value
+        [-]; 0.01 (the r0 of Sheng et al.'s onset criterion as others quote it).
     The factors on T_f and T_v (S18) are OpenFAST's (``T_F_FACTORS``, ``T_V_FACTORS``).
     """
 
@@ -105,15 +124,18 @@ class StallParams:
     t_vl: float = 7.0
     x_cp_vortex: float = 0.2
     delta_alpha1_deg: float = 2.1
+    reattach_delay_deg: float = 0.0
+    onset_delay_deg: float = 0.0
+    rate_saturation: float = 0.01
 
     def __post_init__(self):
         if not isinstance(self.table, AirfoilTable):
             raise ParameterError(f'table = {self.table!r}: expected an AirfoilTable')
-        for name in ('t_p', 't_f', 't_v', 't_vl', 'x_cp_vortex', 'delta_alpha1_deg'):
+        for name in CONSTANT_NAMES:
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, (int, float)):
                 raise ParameterError(f'{name} = {value!r}: expected a number')
-            if name == 'delta_alpha1_deg':
+            if name in NONNEGATIVE_CONSTANTS:
                 if not (math.isfinite(value) and value >= 0.0):
                     raise ParameterError(f'{name} = {value} must be a finite number >= 0')
             elif not (math.isfinite(value) and value > 0.0):
@@ -124,6 +146,17 @@ class StallParams:
     def delta_alpha1(self):
         """Return the moment's reattachment delay [rad] (S19)."""
         return math.radians(self.delta_alpha1_deg)
+
+    @property
+    def rate_delays(self):
+        """Return (reattachment, onset) delays of (S20) [rad], or None when both are 0."""
+        if self.reattach_delay_deg == 0.0 and self.onset_delay_deg == 0.0:
+            return None
+        return math.radians(self.reattach_delay_deg), math.radians(self.onset_delay_deg)
+
+    def constants(self):
+        """Return {name: value} of the constants (everything but the table)."""
+        return {name: getattr(self, name) for name in CONSTANT_NAMES}
 
     def mach_error(self, params, mach):
         """Return why ``mach`` is invalid for the airfoil or the table, or None."""
@@ -145,8 +178,27 @@ class StallParams:
 
 @lru_cache(maxsize=8)
 def load_stall_params(path):
-    """Return ``StallParams`` of the table file ``path`` with the default time constants."""
-    return StallParams(AirfoilTable.load(path))
+    """Return ``StallParams`` of the table file ``path``.
+
+    A YAML table may carry a ``stall_constants`` mapping (what ``airfoil-ros calibrate``
+    writes): those constants replace the defaults; the other formats, and a YAML file
+    without it, get the defaults.
+    """
+    table = AirfoilTable.load(path)
+    constants = {}
+    if str(path).lower().endswith(('.yaml', '.yml')):
+        import yaml
+        with open(path) as stream:
+            constants = (yaml.safe_load(stream) or {}).get('stall_constants') or {}
+        if not isinstance(constants, dict):
+            raise ParameterError(f'{path}: stall_constants must be a mapping of names to '
+                                 'numbers')
+        unknown = sorted(set(constants) - set(CONSTANT_NAMES))
+        if unknown:
+            raise ParameterError(f'{path}: stall_constants has unknown names '
+                                 f'{", ".join(unknown)}: expected some of '
+                                 f'{", ".join(CONSTANT_NAMES)}')
+    return StallParams(table, **constants)
 
 
 def build_model(params, dt, initial='steady', stall=None):
@@ -174,9 +226,24 @@ class StallState(NamedTuple):
     f_moment: float
 
 
-def _stalled(cn_prime, polar):
-    # (S11) leading-edge separation: C_N' beyond the critical value [LB].
-    return cn_prime > polar.cn1 or cn_prime < polar.cn2
+def _stalled(cn_prime, polar, margin=0.0):
+    # (S11) leading-edge separation: C_N' beyond the critical value [LB], moved away
+    # from zero by the pitch-rate onset margin of (S21).
+    return cn_prime > polar.cn1 + margin or cn_prime < polar.cn2 - margin
+
+
+def _onset_margin(stall, cn_alpha, alpha0, alpha, q):
+    """(S21) C_N_alpha times the onset delay while moving away from alpha0, else 0.
+
+    Floats or arrays (``cn_alpha``, ``alpha0`` arrays or floats with arrays alpha, q).
+    """
+    delays = stall.rate_delays
+    if delays is None or delays[1] == 0.0:
+        return 0.0
+    moving = q * (alpha - alpha0)
+    amount = cn_alpha * delays[1] * np.minimum(abs(q) * (0.5 / stall.rate_saturation), 1.0)
+    return np.where(moving > 0.0, amount, 0.0) if np.ndim(moving) else (
+        float(amount) if moving > 0.0 else 0.0)
 
 
 def _circulatory(params, z, polar):
@@ -238,6 +305,39 @@ def _moment_drive(stall, alpha, q, alpha0, f_lagged, f_static, table, mach):
     return drive
 
 
+def _separation_input_float(stall, polar, alpha_f, alpha, q):
+    """(S5), (S20): (f', dC_N, dC_M) at one instant; ``_separation_input`` for floats."""
+    f_static, dcn, dcm = polar.static(alpha_f)
+    delays = stall.rate_delays
+    moving = q * (alpha - polar.alpha0)
+    if delays is None or moving == 0.0:
+        return f_static, dcn, dcm
+    amount = (delays[0] if moving < 0.0 else -delays[1]) * min(
+        abs(q) * (0.5 / stall.rate_saturation), 1.0)
+    shifted = alpha_f + (amount if alpha - polar.alpha0 >= 0.0 else -amount)
+    return polar.static(shifted)[0], dcn, dcm
+
+
+def _separation_input(stall, table, alpha_f, alpha, q, alpha0, mach):
+    """(S5), (S20): f' = f(alpha_f +- the pitch-rate delay), and (dC_N, dC_M) at alpha_f.
+
+    Moving toward alpha0 (q (alpha - alpha0) < 0) f' is read at alpha_f moved away from
+    alpha0 by the reattachment delay, moving away at alpha_f moved toward alpha0 by the
+    onset delay, each times ``min(|r| / r0, 1)``; the residuals stay at alpha_f, so held
+    angles (q = 0) still return the table. Arrays (``alpha0``, ``mach`` arrays or floats).
+    """
+    f_static, dcn, dcm = table.static(alpha_f, mach)
+    delays = stall.rate_delays
+    if delays is None:
+        return f_static, dcn, dcm
+    offset = alpha - alpha0
+    moving = q * offset
+    amount = np.where(moving < 0.0, delays[0], np.where(moving > 0.0, -delays[1], 0.0)) * (
+        np.minimum(np.abs(q) * (0.5 / stall.rate_saturation), 1.0))
+    shifted = alpha_f + np.where(offset >= 0.0, amount, -amount)
+    return table.static(shifted, mach, ('f',))[0], dcn, dcm
+
+
 def _time_factors(kafactor, separating, stalled, f_lagged, tau_v, t_vl, ops):
     """(S18) factors on T_f and T_v from the state at a step's start [OF sigma1, sigma3].
 
@@ -292,7 +392,7 @@ def _loads(stall, s, alpha, attached, lags, statics, ops):
 def _attached_terms(params, z, alpha, q, inv_m, s):
     """(S1)-(S2): (alpha_E, C_N^C, C_N^I, C_M^I) of the attached lags."""
     alpha_e, cn_c = _circulatory(params, z, s)
-    cn_i, cm_i = _noncirculatory(params, z, alpha, q, inv_m, s.cn_alpha)
+    cn_i, cm_i = noncirculatory(params, z, alpha, q, inv_m, s.cn_alpha)
     return alpha_e, cn_c, cn_i, cm_i
 
 
@@ -321,7 +421,7 @@ class StallModel:
     def __init__(self, params, stall, dt, initial='steady'):
         if not isinstance(stall, StallParams):
             raise ParameterError(f'stall = {stall!r}: expected a StallParams')
-        self._attached = Model(params, dt, initial)
+        self._attached = AttachedLags(params, dt, initial)
         self.params, self.stall = params, stall
         self.initial = initial
         self._weights_key = None
@@ -372,7 +472,8 @@ class StallModel:
         restored = self._attached.state
         polar = self.stall.table.at_mach(restored.mach)
         self._lags = lags
-        self._stalled = _stalled(lags[0], polar)
+        self._stalled = _stalled(lags[0], polar, _onset_margin(
+            self.stall, polar.cn_alpha, polar.alpha0, restored.alpha, restored.q))
         self._drives = self._drives_at(restored.z, restored.alpha, restored.q, restored.mach,
                                        polar, lags)[0]
 
@@ -385,9 +486,10 @@ class StallModel:
         # Driving inputs of the four lags at one instant: (S3) C_N^P, (S5)-(S6) f',
         # (S9) C_V, (S19) f_m's; also (dC_N, dC_M) at alpha_f for the outputs.
         _, cn_c = _circulatory(self.params, z, polar)
-        cn_i, _ = _noncirculatory(self.params, z, alpha, q, 1.0 / mach, polar.cn_alpha)
+        cn_i, _ = noncirculatory(self.params, z, alpha, q, 1.0 / mach, polar.cn_alpha)
         cn_prime, f_lagged = lags[:2]
-        f_static, dcn, dcm = polar.static(cn_prime / polar.cn_alpha + polar.alpha0)
+        f_static, dcn, dcm = _separation_input_float(
+            self.stall, polar, cn_prime / polar.cn_alpha + polar.alpha0, alpha, q)
         root = math.sqrt(f_lagged)
         c_v = cn_c * (1.0 - (1.0 + root) * (1.0 + root) * 0.25)
         f_drive = self._moment_drive(alpha, q, polar, f_lagged, f_static)
@@ -407,7 +509,7 @@ class StallModel:
         if key != self._weights_key:
             st = self.stall
             self._weights = tuple(
-                {factor: _hold_weights(-w_mid / (t * factor), h) for factor in factors}
+                {factor: hold_weights(-w_mid / (t * factor), h) for factor in factors}
                 for t, factors in ((st.t_p, (1.0,)), (st.t_f, T_M_FACTORS),
                                    (st.t_v, T_V_FACTORS)))
             self._weights_key = key
@@ -426,17 +528,19 @@ class StallModel:
         """
         alpha, q, mach = float(alpha), float(q), float(mach)
         model = self._attached
-        model._check_inputs(alpha, q, mach)
+        model.check(alpha, q, mach)
         self._check(mach)
         polar = self.stall.table.at_mach(mach)
         previous = model.state
-        z = model._advance(alpha, q, mach, periods)
+        z = model.advance(alpha, q, mach, periods)
         inv_m = 1.0 / mach
         attached = _attached_terms(self.params, z, alpha, q, inv_m, polar)
         cn_c = attached[1]
         cn_p = cn_c + attached[2]                                              # (S3)
         if previous is None:
-            lags = _initial_stall_lags(self.initial, cn_p, polar, self.stall.t_vl)
+            lags = _initial_stall_lags(self.initial, cn_p, polar, self.stall.t_vl,
+                                       _onset_margin(self.stall, polar.cn_alpha,
+                                                     polar.alpha0, alpha, q))
             drives, statics = self._drives_at(z, alpha, q, mach, polar, lags)
             if self.initial == 'steady':
                 lags = lags[:4] + (drives[3],)      # f_m in equilibrium with its input
@@ -457,9 +561,11 @@ class StallModel:
             e_f, p_f, q_f = weights_f[factor_f]
             e_v, p_v, q_v = weights_v[factor_v]
             cn_prime = e_p * cn_prime0 + p_p * cn_p0 + q_p * cn_p             # (S4)
-            f_static, dcn, dcm = polar.static(cn_prime / polar.cn_alpha + polar.alpha0)
+            f_static, dcn, dcm = _separation_input_float(
+                st, polar, cn_prime / polar.cn_alpha + polar.alpha0, alpha, q)   # (S5), (S20)
             f_lagged = e_f * f_lagged0 + p_f * f_static0 + q_f * f_static     # (S6)
-            stalled = cn_prime > polar.cn1 or cn_prime < polar.cn2             # (S11)
+            margin = _onset_margin(st, polar.cn_alpha, polar.alpha0, alpha, q)  # (S21)
+            stalled = _stalled(cn_prime, polar, margin)                        # (S11)
             tau_v = tau_v0 + w_mid * h if stalled else 0.0
             root = math.sqrt(f_lagged)
             c_v = cn_c * (1.0 - (1.0 + root) * (1.0 + root) * 0.25)           # (S9)
@@ -471,7 +577,8 @@ class StallModel:
             f_moment = e_m * f_moment0 + p_m * f_drive0 + q_m * f_drive      # (S19)
             lags = (cn_prime, f_lagged, cn_vortex, tau_v, f_moment)
             drives, statics = (cn_p, f_static, c_v, f_drive), (dcn, dcm)
-        stalled = lags[0] > polar.cn1 or lags[0] < polar.cn2
+        stalled = _stalled(lags[0], polar, _onset_margin(self.stall, polar.cn_alpha,
+                                                         polar.alpha0, alpha, q))
         if stalled and not self._stalled and previous is not None:
             self.onsets += 1
         self._stalled = stalled
@@ -489,12 +596,12 @@ class StallModel:
         return (self._lags[1], self._lags[2]) if self._lags is not None else (0.0, 0.0)
 
 
-def _initial_stall_lags(initial, cn_p, polar, t_vl):
+def _initial_stall_lags(initial, cn_p, polar, t_vl, margin):
     """(C_N', f'', C_N^v, tau_v, f_m) at the first sample (see ``StallModel``)."""
     if initial == 'rest':
         return (0.0, 1.0, 0.0, 0.0, 1.0)
     f_static = polar.static(cn_p / polar.cn_alpha + polar.alpha0)[0]
-    return (cn_p, f_static, 0.0, t_vl if _stalled(cn_p, polar) else 0.0, f_static)
+    return (cn_p, f_static, 0.0, t_vl if _stalled(cn_p, polar, margin) else 0.0, f_static)
 
 
 def _vortex_feed(cn_c, f_lagged):
@@ -525,13 +632,13 @@ def _separation_lag(stall, w_mid, h, f_static, f_static0, f_lagged0, kafactor, s
         factors = _time_factors(kafactor, separating, stalled_prev, f_lagged_prev, tau_prev,
                                 stall.t_vl, _ARRAY_OPS)
         if previous is None:
-            weights = _hold_weights_array(rates / factors[0], h)
+            weights = hold_weights_array(rates / factors[0], h)
         else:
             changed = np.nonzero(factors[0] != previous)[0]
             if not changed.size:
                 break
             start = int(changed[0])    # the samples before it are final
-            for column, value in zip(weights, _hold_weights_array(
+            for column, value in zip(weights, hold_weights_array(
                     rates[changed] / factors[0][changed], h[changed])):
                 column[changed] = value
         tail = slice(start, None)
@@ -541,7 +648,7 @@ def _separation_lag(stall, w_mid, h, f_static, f_static0, f_lagged0, kafactor, s
     # (S19) f_m's weights: those of f'' while it separates, T_f / 5 elsewhere [LC]
     moment = tuple(column.copy() for column in weights)
     other = np.nonzero(_moment_factor(separating, factors[0]) != factors[0])[0]
-    for column, value in zip(moment, _hold_weights_array(
+    for column, value in zip(moment, hold_weights_array(
             rates[other] / T_M_REATTACHING_FACTOR, h[other])):
         column[other] = value
     return f_lagged, factors, moment
@@ -550,9 +657,16 @@ def _separation_lag(stall, w_mid, h, f_static, f_static0, f_lagged0, kafactor, s
 def _lag(weights, drive, z0, constant):
     """Run a first-order-hold lag over samples; drive[0] is the previous sample's input."""
     if constant:
-        return _lfilter_lags(weights, drive, z0)
+        return filter_lag(weights, drive, z0)
     decay, hold, ramp = weights
-    return _linear_recurrence(decay, hold * drive[:-1] + ramp * drive[1:], z0)
+    return linear_recurrence(decay, hold * drive[:-1] + ramp * drive[1:], z0,
+                             _block(decay.size))
+
+
+def _block(n):
+    # linear_recurrence's block: about sqrt(n) balances its two sequential sweeps (the
+    # sweep within the blocks and the carry across them), at most its default 256.
+    return int(min(max(math.isqrt(max(n, 1)), 16), 256))
 
 
 def _vortex_time(stalled, ds, tau0):
@@ -579,13 +693,38 @@ def simulate_stall(params, stall, t, alpha, q, mach, initial='steady', states=Fa
     Returns
     -------
     Airloads of (N,) arrays [, dict].
+
+    Examples
+    --------
+    Three cycles of deep stall (12 +- 10 deg, k = 0.1, M 0.3) with the shipped NACA 0012
+    table (source tree), solved at once and stepped; both give the same loads:
+
+    >>> from pathlib import Path
+    >>> import numpy as np
+    >>> import airfoil_ros
+    >>> from airfoil_ros.model import AirfoilParams
+    >>> from airfoil_ros.model.stall import load_stall_params, simulate_stall, StallModel
+    >>> table = Path(airfoil_ros.__file__).parents[1] / 'config/airfoils/naca0012.yaml'
+    >>> stall = load_stall_params(str(table))
+    >>> params = AirfoilParams(chord=0.61, speed_of_sound=340.0)
+    >>> omega = 2 * 0.1 * 0.3 * 340.0 / 0.61            # k = omega c / (2 V) = 0.1
+    >>> t = np.linspace(0.0, 3 * 2 * np.pi / omega, 1501)
+    >>> alpha = np.radians(12 + 10 * np.sin(omega * t))
+    >>> q = np.radians(10) * omega * np.cos(omega * t) * 0.61 / (0.3 * 340.0)
+    >>> loads, states = simulate_stall(params, stall, t, alpha, q, 0.3, states=True)
+    >>> model = StallModel(params, stall, t[1] - t[0])
+    >>> stepped = np.array([model.step(a, b, 0.3).cn for a, b in zip(alpha, q)])
+    >>> bool(np.max(np.abs(loads.cn - stepped)) < 1e-9)
+    True
+    >>> bool(states['stalled'].any()), model.onsets   # starts stalled: 2 onsets after
+    (True, 2)
     """
     if not isinstance(stall, StallParams):
         raise ParameterError(f'stall = {stall!r}: expected a StallParams')
     if not isinstance(params, AirfoilParams):
         raise ParameterError(f'params = {params!r}: expected an AirfoilParams')
-    _check_initial(initial)
-    t, alpha, q, mach = _check_samples(params, t, alpha, q, mach)
+    check_initial(initial)
+    t, alpha, q, mach = check_samples(params, t, alpha, q, mach)
     table = stall.table
     bad = (mach < table.mach_range[0]) | (mach > table.mach_range[1])
     if np.any(bad):
@@ -609,10 +748,13 @@ def simulate_stall(params, stall, t, alpha, q, mach, initial='steady', states=Fa
         cn_p = cn_c + attached[2]
         if carry is None:
             polar = table.at_mach(float(mach_samples[0]))
-            lags0 = _initial_stall_lags(initial, float(cn_p[0]), polar, stall.t_vl)
+            margin0 = _onset_margin(stall, polar.cn_alpha, polar.alpha0, float(a[0]),
+                                    float(qs[0]))
+            lags0 = _initial_stall_lags(initial, float(cn_p[0]), polar, stall.t_vl, margin0)
             cn_prime, f_lagged, cn_vortex, tau_v, _ = (np.array([x]) for x in lags0)
-            f_static, dcn, dcm = table.static(cn_prime / s.cn_alpha + s.alpha0, m)
-            stalled = np.array([_stalled(lags0[0], polar)])
+            f_static, dcn, dcm = _separation_input(stall, table, cn_prime / s.cn_alpha
+                                                   + s.alpha0, a, qs, s.alpha0, m)
+            stalled = np.array([_stalled(lags0[0], polar, margin0)])
             c_v = _vortex_feed(cn_c, f_lagged)
             f_drive = _moment_drive(stall, a, qs, s.alpha0, f_lagged, f_static, table, m)
             f_moment = f_drive if initial == 'steady' else np.array([lags0[4]])
@@ -623,13 +765,15 @@ def simulate_stall(params, stall, t, alpha, q, mach, initial='steady', states=Fa
             h = steps[k - 1]
             if constant:
                 h_mean = (t[-1] - t[0]) / (n - 1)
-                weights_p = _hold_weights(-float(w_mid[0]) / stall.t_p, h_mean)
+                weights_p = hold_weights(-float(w_mid[0]) / stall.t_p, h_mean)
             else:
-                weights_p = _hold_weights_array(-w_mid / stall.t_p, h)
+                weights_p = hold_weights_array(-w_mid / stall.t_p, h)
             cn_prime = _lag(weights_p, np.concatenate([[drives0[0]], cn_p]), lags0[0],
                             constant)                                          # (S4)
-            f_static, dcn, dcm = table.static(cn_prime / s.cn_alpha + s.alpha0, m)
-            stalled = (cn_prime > s.cn1) | (cn_prime < s.cn2)
+            f_static, dcn, dcm = _separation_input(stall, table, cn_prime / s.cn_alpha
+                                                   + s.alpha0, a, qs, s.alpha0, m)  # (S20)
+            margin = _onset_margin(stall, s.cn_alpha, s.alpha0, a, qs)            # (S21)
+            stalled = (cn_prime > s.cn1 + margin) | (cn_prime < s.cn2 - margin)
             tau_v = _vortex_time(stalled, w_mid * h, lags0[3])                 # (S11)
             # (S18) time-constant factors from the state at each step's start
             alpha0_prev = s.alpha0 if np.ndim(s.alpha0) == 0 else np.concatenate(
@@ -642,11 +786,12 @@ def simulate_stall(params, stall, t, alpha, q, mach, initial='steady', states=Fa
                 tau_prev)                                                      # (S6)
             c_v = _vortex_feed(cn_c, f_lagged)                                 # (S9)
             f_drive = _moment_drive(stall, a, qs, s.alpha0, f_lagged, f_static, table, m)
-            weights_v = _hold_weights_array(-w_mid / (stall.t_v * factors[1]), h)
+            weights_v = hold_weights_array(-w_mid / (stall.t_v * factors[1]), h)
             feeding = stalled & (tau_v < stall.t_vl)
             increments = np.diff(np.concatenate([[drives0[2]], c_v]))
-            cn_vortex = _linear_recurrence(weights_v[0], np.where(
-                feeding, (1.0 - weights_v[2]) * increments, 0.0), lags0[2])   # (S10)
+            cn_vortex = linear_recurrence(weights_v[0], np.where(
+                feeding, (1.0 - weights_v[2]) * increments, 0.0), lags0[2],
+                _block(increments.size))                                       # (S10)
             f_moment = _lag(weights_m, np.concatenate([[drives0[3]], f_drive]), lags0[4],
                             False)                                             # (S19)
         lags = (cn_prime, f_lagged, cn_vortex, tau_v, f_moment)

@@ -1,0 +1,195 @@
+# Copyright 2026 airfoil_ros developers
+# SPDX-License-Identifier: Apache-2.0
+"""Calibration of the stall constants: synthetic recovery, folds, loaders, bad input."""
+
+from dataclasses import replace
+import math
+from pathlib import Path
+
+from airfoil_ros.model import calibration as cal
+from airfoil_ros.model.airfoil_table import AirfoilTable
+from airfoil_ros.model.stall import StallParams
+import numpy as np
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+FRAMES = ROOT / 'data' / 'mcalister1982'
+NACA = AirfoilTable.load(ROOT / 'config' / 'airfoils' / 'naca0012.yaml')
+START = StallParams(NACA)
+FAST = cal.Sampling(cycles=3, per_cycle=300)
+# Known constants the synthetic frames are made with (the start is StallParams' defaults).
+TRUE = {'t_p': 2.6, 't_f': 5.0, 'reattach_delay_deg': 3.0}
+CONDITIONS = ((12.0, 9.9, 0.1), (15.0, 5.0, 0.05), (9.0, 4.9, 0.1), (10.0, 10.0, 0.025),
+              (11.0, 5.0, 0.15), (15.0, 10.0, 0.1))
+
+
+def synthetic_frames(stall, noise=0.005, seed=1, conditions=CONDITIONS):
+    """McAlister-like frames made by the model itself at 36 phases, plus Gaussian noise."""
+    rng = np.random.default_rng(seed)
+    phase = np.arange(0.0, 360.0, 10.0)
+    frames = []
+    for i, (mean, amplitude, k) in enumerate(conditions):
+        empty = cal.Frame(f'synthetic_{i}', 0.3, 0.61, 340.0, 'cl',
+                          {'lift': (phase, phase), 'cm': (phase, phase)},
+                          motion=cal.Sinusoid(mean, amplitude, k))
+        curves = cal.frame_curves(empty, stall, FAST)
+        frames.append(replace(empty, series={
+            key: (phase, curves[key] + noise * (1.0 if key == 'lift' else 0.3)
+                  * rng.standard_normal(phase.size)) for key in ('lift', 'cm')}))
+    return frames
+
+
+def test_calibrate_recovers_known_constants_from_a_wrong_start():
+    truth = replace(START, **TRUE)
+    frames = synthetic_frames(truth)
+    result = cal.calibrate(frames, START, free=tuple(TRUE), sampling=FAST)
+    assert result.status > 0
+    for name, value in TRUE.items():
+        assert getattr(START, name) != pytest.approx(value, rel=0.1)     # a wrong start
+        assert result.constants[name] == pytest.approx(value, rel=0.05), name
+    # the fit is down to the noise: C_L rms 0.005 and C_M 0.0015 (+- sampling)
+    for errors in result.after.values():
+        assert errors['lift'] < 0.008 and errors['cm'] < 0.003
+    assert max(e['lift'] for e in result.before.values()) > 0.03
+    costs = [cost for _, cost, _ in result.history]
+    assert min(costs) == pytest.approx(result.cost, rel=1e-12)
+    assert result.cost < 0.1 * costs[0]
+
+
+def test_folds_split_by_frame_each_frame_once():
+    names = [f'frame_{i}' for i in range(23)]
+    folds = cal.split_folds(names, 5, seed=3)
+    assert sorted(n for fold in folds for n in fold) == sorted(names)
+    assert sorted(len(fold) for fold in folds) == [4, 4, 4, 5, 5] or \
+        sorted(len(fold) for fold in folds) == [4, 4, 5, 5, 5]
+    assert folds == cal.split_folds(names, 5, seed=3)
+    assert folds != cal.split_folds(names, 5, seed=4)
+
+
+def test_cross_validation_measures_each_frame_with_constants_fitted_without_it():
+    truth = replace(START, t_p=2.6)
+    frames = synthetic_frames(truth, conditions=CONDITIONS[:4])
+    result = cal.cross_validate(frames, START, k=2, seed=0, free=('t_p',), sampling=FAST)
+    assert sorted(result.held_out) == sorted(f.name for f in frames)
+    for fold, calibration in zip(result.folds, result.calibrations):
+        assert not set(fold) & set(calibration.after)        # trained without its fold
+        assert calibration.constants['t_p'] == pytest.approx(2.6, rel=0.05)
+    for name, errors in result.held_out.items():
+        assert errors['lift'] < 0.01, name
+
+
+def test_mcalister_loader_reads_conditions_and_series():
+    frame = cal.load_frame(FRAMES / 'frame_10022.csv')
+    assert (frame.mach, frame.chord, frame.speed_of_sound) == (0.301, 0.61, 340.0)
+    assert frame.motion == cal.Sinusoid(12.0, 9.9, 0.098)
+    assert set(frame.series) == {'lift', 'cm', 'cd'}
+    assert all(np.all(np.diff(x) >= 0) for x, _ in frame.series.values())
+    assert cal.reaches_stall(frame)
+    # the same figures as validate --frames (the same 5 cycles of 2000 samples)
+    errors = cal.frame_errors(frame, START, cal.Sampling(5, 2000))
+    assert errors['lift'] == pytest.approx(0.169, abs=0.0005)
+    assert errors['cm'] == pytest.approx(0.042, abs=0.0005)
+
+
+def test_mcalister_loader_sorts_a_digitizing_wobble():
+    # frame 8019's cm_phase steps back by 0.0016 deg (within PHASE_TOLERANCE_DEG)
+    frame = cal.load_mcalister(FRAMES / 'frame_8019.csv')
+    assert np.all(np.diff(frame.series['cm'][0]) >= 0)
+
+
+def write_timeseries(path, stall, columns='t,alpha_deg,cl,cm,cd'):
+    t = np.linspace(0.0, 0.5, 2001)
+    alpha = np.radians(12.0 + 8.0 * np.sin(2 * math.pi * 4.0 * t))
+    series = {'lift': (t, t), 'cm': (t, t), 'cd': (t, t)}
+    probe = cal.Frame('probe', 0.3, 0.61, 340.0, 'cl', series, t=t, alpha=alpha)
+    curves = cal.frame_curves(probe, stall)
+    rows = np.column_stack([t, np.degrees(alpha), curves['lift'], curves['cm'], curves['cd']])
+    text = '# mach: 0.3\n# chord: 0.61\n# speed_of_sound: 340\n' + columns + '\n'
+    text += '\n'.join(','.join(f'{v:.17g}' for v in row) for row in rows) + '\n'
+    path.write_text(text)
+    return curves
+
+
+def test_timeseries_loader_round_trips_a_model_run(tmp_path):
+    path = tmp_path / 'rig.csv'
+    write_timeseries(path, START)
+    frame = cal.load_frame(path)
+    assert frame.motion is None and frame.mach == 0.3 and frame.lift == 'cl'
+    assert set(frame.series) == {'lift', 'cm', 'cd'}
+    errors = cal.frame_errors(frame, START)
+    # the loader's q is a finite difference of alpha: second order in the 0.25 ms step
+    assert errors['lift'] < 2e-4 and errors['cm'] < 1e-4
+    assert cal.frame_errors(frame, None)['lift'] > 0.1       # and the attached model is off
+
+
+MCALISTER_HEAD = ('# NACA 0012 test frame\n# chord 0.61 m, speed of sound 340 m/s, M = {mach}, '
+                  'k = 0.1, alpha = 10 + 5 sin(phase) deg\nseries,x,y\n')
+
+
+def mcalister_text(mach=0.3, cl_rows=None, cm=True):
+    rows = cl_rows or [f'cl_phase,{p},{0.5 + 0.1 * math.sin(math.radians(p))}'
+                       for p in range(0, 360, 30)]
+    if cm:
+        rows += [f'cm_phase,{p},0.0' for p in range(0, 360, 30)]
+    return MCALISTER_HEAD.format(mach=mach) + '\n'.join(rows) + '\n'
+
+
+@pytest.mark.parametrize('text, message', [
+    (mcalister_text(cm=False), r'bad\.csv: no cm_phase series \(has: cl_phase\)'),
+    (mcalister_text(cl_rows=['cl_phase,0,0.1', 'cl_phase,10,nan', 'cl_phase,20,0.3']),
+     r'bad\.csv: line 5: cl_phase y = nan is not finite'),
+    (mcalister_text(cl_rows=['cl_phase,0,0.1', 'cl_phase,20,0.2', 'cl_phase,10,0.3']),
+     r'bad\.csv: line 6: cl_phase goes back from 20 to 10: its points must be sorted'),
+    (mcalister_text(mach=1.2), r'bad\.csv: mach = 1\.2 must lie in \(0, 1\)'),
+    ('# nothing\nseries,x,y\n', r'bad\.csv: no header line with rows under it'),
+], ids=('missing-series', 'nan-row', 'unsorted-phases', 'mach-beyond-1', 'not-a-frame'))
+def test_bad_frame_files_are_rejected_naming_the_file(tmp_path, text, message):
+    path = tmp_path / 'bad.csv'
+    path.write_text(text)
+    with pytest.raises(cal.CalibrationError, match=message):
+        cal.load_frame(path)
+
+
+@pytest.mark.parametrize('text, message', [
+    ('# mach: 0.3\n# chord: 0.61\n# speed_of_sound: 340\nt,alpha_deg,cl,cm\n0,1,0.1,0\n'
+     '0.1,2,0.2,0\n0.05,3,0.3,0\n', r'rig\.csv: line 7: t = 0\.05 s does not follow 0\.1 s'),
+    ('# chord: 0.61\n# speed_of_sound: 340\nt,alpha_deg,cn,cm\n0,1,0.1,0\n0.1,2,0.2,0\n'
+     '0.2,3,0.3,0\n', r'rig\.csv: no "# mach: <value>" comment line'),
+    ('# mach: 0.3\n# chord: 0.61\n# speed_of_sound: 340\nt,alpha_deg,cl,cm\n0,1,0.1,0\n'
+     '0.1,nan,0.2,0\n', r'rig\.csv: line 6: alpha_deg = nan is not finite'),
+], ids=('unsorted-time', 'no-mach', 'nan-row'))
+def test_bad_timeseries_files_are_rejected_naming_the_file(tmp_path, text, message):
+    path = tmp_path / 'rig.csv'
+    path.write_text(text)
+    with pytest.raises(cal.CalibrationError, match=message):
+        cal.load_frame(path)
+
+
+def test_frame_outside_the_tables_mach_range_is_rejected_naming_it():
+    frame = cal.load_frame(FRAMES / 'frame_8019.csv')
+    message = r"frame frame_8019: mach = 0\.035 is outside the airfoil table's Mach range"
+    with pytest.raises(cal.CalibrationError, match=message):
+        cal.calibrate([frame], START, free=('t_p',))
+
+
+@pytest.mark.parametrize('options, message', [
+    ({'free': ('t_p',), 'bounds': {'t_p': (2.0, 6.0)}},
+     r't_p = 1\.7 \(the start\) lies outside its bounds \[2, 6\]'),
+    ({'free': ('t_q',)}, r"free: unknown constant 't_q'"),
+    ({'free': ('t_p',), 'bounds': {'t_f': (1.0, 6.0)}}, r'bounds given for t_f, which are not '
+                                                        'free'),
+    ({'free': ('t_p',), 'bounds': {'t_p': (3.0, 1.0)}}, r'bounds of t_p = \[3\.0, 1\.0\]'),
+    ({'free': ('t_p',), 'weights': {'lift': 0.0, 'cm': 0.0}}, r'weights: at least one'),
+], ids=('bound-excludes-start', 'unknown-constant', 'bound-not-free', 'reversed-bound',
+        'no-weight'))
+def test_bad_calibration_options_are_rejected_naming_the_constant(options, message):
+    frames = synthetic_frames(START, conditions=CONDITIONS[:1])
+    with pytest.raises(cal.CalibrationError, match=message):
+        cal.calibrate(frames, START, sampling=FAST, **options)
+
+
+def test_an_optimizer_that_does_not_converge_is_an_error():
+    frames = synthetic_frames(replace(START, **TRUE), conditions=CONDITIONS[:2])
+    with pytest.raises(cal.NotConvergedError, match=r'least_squares did not converge in 2 '
+                                                    r'evaluations'):
+        cal.calibrate(frames, START, free=tuple(TRUE), sampling=FAST, max_evaluations=2)
