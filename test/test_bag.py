@@ -19,6 +19,7 @@ from airfoil_ros.bag.reindex import reindex
 from airfoil_ros.bag.replay import compare, read_recording
 from airfoil_ros.bag.rosbag2 import canonical_cdr, message_definition, TemplateSerializer
 from airfoil_ros.bag.writer import BagWriter
+from airfoil_ros.nodes.parameters import defaults as parameters_defaults
 from airfoil_ros.tools.cli import main as cli_main
 from mcap.reader import make_reader
 import numpy as np
@@ -631,3 +632,42 @@ def test_play_chooses_among_namespaces_only_when_told(tmp_path, capsys):
     assert {topic for _, topic, *_ in events} == {'/wing2/alpha', '/wing2/inputs',
                                                   '/wing2/airloads'}
     assert len(events) == 60 and [e[0] for e in events] == sorted(e[0] for e in events)
+
+
+def _wrench_log(path, extra_stamps):
+    """Write a topics-mode log of 20 ticks and their wrenches, and wrenches at ``extra_stamps``."""
+    from airfoil_ros.bag.record import run_metadata
+    from airfoil_ros.model import AirfoilParams, Model
+    from airfoil_ros.model.loads import section_wrench
+    params = AirfoilParams()
+    writer = BagWriter(path, log_topics(('/alpha', '/q', '/mach'), '/airloads', QoSProfile(
+        depth=10), '/wrench'), queue_size=1000)
+    assert writer.open() is None
+    values = dict(parameters_defaults(), density=1.2, span=0.5)
+    writer.put_metadata('airfoil_ros', run_metadata(params, 1000.0, 'steady', 'topic', values))
+    model = Model(params, 1e-3)
+    wrenches = {}
+    for k in range(20):
+        stamp = START_NS + k * 1_000_000
+        inputs = (0.02 + 0.001 * k, 0.001, 0.4)
+        loads = model.step(*inputs)
+        writer.put('/airloads', stamp, (stamp, inputs + tuple(loads)))
+        wrenches[stamp] = section_wrench(loads.cn, loads.cc, loads.cm, 0.4,
+                                         params.speed_of_sound, 1.2, params.chord, 0.5)
+        writer.put('/wrench', stamp, (stamp, wrenches[stamp]))
+    for stamp in extra_stamps:
+        writer.put('/wrench', stamp, (stamp, wrenches[START_NS]))
+    writer.close(timeout=60)
+    return path
+
+
+def test_defect17_09_replay_of_a_cut_log_with_the_wrench_logged(tmp_path):
+    # The cut kept the wrench of a step whose airloads message it lost: replay passes.
+    path = _wrench_log(tmp_path / 'cut.mcap', [START_NS + 20 * 1_000_000])
+    recording, _, errors = compare(path)
+    assert len(recording.stamps_ns) == 20
+    assert errors['wrench'][0] <= 1e-9 and max(e for e, _ in errors.values()) <= 1e-9
+    # A wrench inside the run without its step is still an error.
+    inside = _wrench_log(tmp_path / 'inside.mcap', [START_NS + 5 * 1_000_000 + 1])
+    with pytest.raises(ValueError, match='has no airloads tick'):
+        compare(inside)

@@ -402,3 +402,25 @@ def test_extrapolation_with_absurd_rates_is_clipped_not_run_away():
     for past_ms in (1, 5, 10, 1000):
         alpha, q, _, _, clipped = aligned.inputs_at(MS + past_ms * MS, 2 * MS)
         assert abs(alpha) <= 0.5 and abs(q) <= 1.0 and clipped
+
+
+# --- latency budget (issue 15 item 2) --------------------------------------------------
+
+def test_latency_budget_reports_percentiles_the_late_share_and_the_delay_that_covers():
+    from airfoil_ros.inputs import LatencyBudget
+    from airfoil_ros.timing import Histogram
+    budget = LatencyBudget(2 * MS, Histogram)
+    for i in range(1000):
+        budget.add(3_400_000 if i % 100 < 3 else 500_000)     # 3 % later than the delay
+    figures = budget.figures()
+    assert figures['input_latency_p50_ms'] == pytest.approx(0.5, abs=1e-3)
+    assert figures['input_latency_p99_ms'] == pytest.approx(3.4, abs=1e-3)
+    assert figures['input_latency_p999_ms_total'] == pytest.approx(3.4, abs=1e-3)
+    assert figures['input_later_than_delay_percent'] == pytest.approx(3.0, abs=1e-9)
+    assert budget.warning == ('input_delay 2 ms covers 97.0 % of samples; 3.401 ms would '
+                              'cover 99.9 %')
+    for _ in range(1000):                                       # a window within budget
+        budget.add(500_000)
+    figures = budget.figures()
+    assert budget.warning is None and figures['input_later_than_delay_percent'] == 0.0
+    assert figures['input_later_than_delay_percent_total'] == pytest.approx(1.5, abs=1e-9)

@@ -292,6 +292,11 @@ def _wrench_error(path, recording, replayed):
     topic = recording.topic[:-len('airloads')] + 'wrench'
     logged = [(message.header.stamp.sec * 1_000_000_000 + message.header.stamp.nanosec,
                message.wrench) for _, _, message in read_messages(path, [topic])]
+    # A log cut mid-chunk may keep the wrench of a step whose airloads message was
+    # lost (the wrench's log time is its instant, before the tick's): past the last
+    # logged step there is nothing to compare it with.
+    last = int(recording.loads_stamps_ns[-1]) if len(recording.loads_stamps_ns) else None
+    logged = [(stamp, wrench) for stamp, wrench in logged if last is not None and stamp <= last]
     if not logged:
         return None
     row_of = {stamp: row for row, stamp in enumerate(recording.loads_stamps_ns.tolist())}

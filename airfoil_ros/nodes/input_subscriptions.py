@@ -22,12 +22,13 @@ import time
 
 from airfoil_ros.inputs import (
     AlignedInputs, ClockError, input_limit_error, InputConfig, InputError, joint_sample,
-    stamped_sample,
+    LatencyBudget, stamped_sample,
 )
 from airfoil_ros.model import nondimensional_pitch_rate
 from airfoil_ros.model.kinematics import joint_inputs
 from airfoil_ros.nodes.parameters import input_error
 from airfoil_ros.stepping import step_periods
+from airfoil_ros.timing import Histogram
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
 
@@ -108,6 +109,8 @@ class InputSubscriptions:
         self.latches = {name: _Latch() for name in names}
         self.aligned = None if self.mode == 'topics' else AlignedInputs(
             input_config(node.parameter_values()), node.config.airfoil)
+        self.latency = None if self.aligned is None else LatencyBudget(
+            self.aligned.config.delay_ns, Histogram)
         self.subscriptions = {
             name: node.create_subscription(kind, topic, self._callback(name), qos)
             for name, (kind, topic) in subscriptions.items()}
@@ -183,6 +186,7 @@ class InputSubscriptions:
                 self._node.get_logger().info(
                     'joint_states without velocity: joint rates from the stamped positions')
         aligned.samples.push(stamp_ns, receive_ns, sample, aligned.config.clock_tolerance_ns)
+        self.latency.add(receive_ns - stamp_ns)
         return sample
 
     # --- the tick's input part --------------------------------------------------------
@@ -289,6 +293,10 @@ class InputSubscriptions:
             if aligned.underruns:
                 problems.append(f'{aligned.underruns} input underruns (up to '
                                 f'{aligned.underrun_max_ns * 1e-6:.3f} ms late)')
+            values.update(self.latency.figures())
+            if self.latency.warning:
+                problems.append(self.latency.warning)
+            values['input_clock_steps'] = aligned.samples.clock_steps
             values['input_stamps_in_future'] = self.clock_rejected
             if self.clock_rejected:
                 problems.append(f'{self.clock_rejected} samples stamped beyond '
