@@ -9,7 +9,7 @@ from airfoil_ros.bag.record import AIRLOADS_FIELDS
 from airfoil_ros.bag.replay import compare
 from airfoil_ros.model.stall import simulate_stall, STALL_FIELDS
 from airfoil_ros.motion import build_motion, frame_motion, MCALISTER_FRAMES
-from airfoil_ros.nodes.motion_node import MOTION_PARAMETERS
+from airfoil_ros.nodes.motion_node import motion_defaults
 import numpy as np
 import pytest
 from rig import Rig
@@ -75,7 +75,7 @@ def test_alpha_beyond_the_table_is_counted():
 
 @pytest.mark.parametrize('name', sorted(MCALISTER_FRAMES))
 def test_motion_frame_preset_is_the_frame_motion(name):
-    values = {key: default for key, (default, _, _) in MOTION_PARAMETERS.items()}
+    values = motion_defaults()
     values['frame'] = name
     motion = build_motion('pitch', values)
     mach, mean_deg, amplitude_deg, k = MCALISTER_FRAMES[name]
