@@ -3,12 +3,16 @@
 """motion_node and airloads_node with the shipped parameter files.
 
     ros2 launch airfoil_ros airfoil.launch.py namespace:=wing1 rate_hz:=2000.0
-        mcap_path:=bags/ input_mode:=topics
+        mcap_path:=bags/ input_mode:=joint_states
 
 Both nodes start in ``namespace`` (topics, services and the diagnostics status
 name follow it, so several wings run side by side); ``rate_hz`` applies to both;
 ``input_mode`` is the airloads_node's ``input_mode`` and the motion_node's
-``output``. The aeroelastic loop (section_node + airloads_node) is a launch file
+``output``. The default, ``joint_states``, is the demo's path: stamped samples
+interpolated at t - input_delay, so the loads are the model's loads of the
+motion; ``topics`` steps on the latest unstamped values whenever they arrived,
+and its loads are off by as much as the inputs moved meanwhile (``airfoil-ros
+bench --fidelity`` measures both). The aeroelastic loop (section_node + airloads_node) is a launch file
 of its own beside this one.
 """
 
@@ -26,8 +30,10 @@ ARGUMENTS = {
     'namespace': ('', 'namespace of both nodes, e.g. wing1'),
     'rate_hz': ('1000.0', 'model step and motion publication rate [Hz]'),
     'mcap_path': ('', "airloads_node MCAP log file or folder; '' = no log"),
-    'input_mode': ('topics', 'topics, stamped or joint_states: what motion_node publishes '
-                   'and airloads_node subscribes to'),
+    'input_mode': ('joint_states', 'joint_states (stamped samples: the demo path), '
+                   'stamped or topics (unstamped: loads off by what the inputs moved '
+                   'between arrival and tick): what motion_node publishes and airloads_node '
+                   'subscribes to'),
 }
 
 
