@@ -2,12 +2,13 @@
 # SPDX-License-Identifier: Apache-2.0
 """airloads_node with ``stall_table``: the stall model live, logged and replayed."""
 
+import json
 import math
 from pathlib import Path
 
 from airfoil_ros.bag.record import AIRLOADS_FIELDS
-from airfoil_ros.bag.replay import compare
-from airfoil_ros.model.stall import simulate_stall, STALL_FIELDS
+from airfoil_ros.bag.replay import compare, read_recording
+from airfoil_ros.model.stall import simulate_stall, STALL_FIELDS, StallParams
 from airfoil_ros.motion import build_motion, frame_motion, MCALISTER_FRAMES
 from airfoil_ros.nodes.motion_node import motion_defaults
 import numpy as np
@@ -56,6 +57,40 @@ def test_stalled_run_is_the_offline_solution_and_replays_exactly(tmp_path):
         assert 'alpha_beyond_attached_ticks' not in diagnostics    # no 15 deg warning
     finally:
         rig.close()
+    _, replayed, errors = compare(path)
+    assert len(replayed) >= 150
+    for name, (largest, _) in errors.items():
+        assert largest <= 1e-12, (name, largest)
+
+
+def static_table_text():
+    """The shipped table file without what airfoil-ros calibrate appended to it."""
+    lines = TABLE.read_text().splitlines()
+    end = next((i for i, line in enumerate(lines) if line.startswith('# --- written by')),
+               len(lines))
+    return '\n'.join(lines[:end]) + '\n'
+
+
+def test_a_bag_replays_with_the_stall_constants_it_ran_with(tmp_path):
+    # Issue 16 item 5: a table's stall_constants (what airfoil-ros calibrate writes) run
+    # live, are logged whole, and the replay uses the logged ones after the file changed.
+    constants = {'t_p': 2.2, 'reattach_delay_deg': 4.0, 'onset_delay_deg': 2.0,
+                 'rate_saturation': 0.02}
+    table = tmp_path / 'fitted.yaml'
+    table.write_text(static_table_text() + 'stall_constants: ' + json.dumps(constants) + '\n')
+    path = tmp_path / 'fitted.mcap'
+    rig = Rig(stall_table=str(table), mcap_path=str(path))
+    try:
+        ran = rig.node.config.stall
+        assert all(getattr(ran, name) == value for name, value in constants.items())
+        _, alpha, q = deep_stall_inputs(rig, 150)
+        run(rig, alpha, q)
+    finally:
+        rig.close()
+    table.write_text(static_table_text())           # the file changes after the run
+    logged = StallParams.from_dict(json.loads(read_recording(path).configs[0][1]
+                                              ['stall_params']))
+    assert logged.constants() == ran.constants()
     _, replayed, errors = compare(path)
     assert len(replayed) >= 150
     for name, (largest, _) in errors.items():
