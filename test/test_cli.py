@@ -7,8 +7,8 @@ from pathlib import Path
 
 from airfoil_ros.bag.replay import read_recording
 from airfoil_ros.model import AirfoilParams, frequency_response
-from airfoil_ros.tools import cases
 from airfoil_ros.tools.cli import main
+from airfoil_ros.tools.validate import cases
 import numpy as np
 import pytest
 

@@ -13,8 +13,8 @@ import subprocess
 import sys
 
 from airfoil_ros.bag.reader import read_summary
-from airfoil_ros.tools import cases
 from airfoil_ros.tools.cli import main
+from airfoil_ros.tools.validate import cases
 from mcap.reader import make_reader
 from mcap.writer import Writer
 import pytest

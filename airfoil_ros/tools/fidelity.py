@@ -25,8 +25,8 @@ WARMUP_NS = 1_000_000_000
 
 def motion_values(path, **changes):
     """Read the motion_node parameter values of a YAML file, over the node's defaults."""
-    from airfoil_ros.nodes.motion_node import MOTION_PARAMETERS
-    values = {name: default for name, (default, _, _) in MOTION_PARAMETERS.items()}
+    from airfoil_ros.nodes.motion_node import motion_defaults
+    values = motion_defaults()
     with open(path) as stream:
         document = yaml.safe_load(stream)
     for section in document.values():

@@ -9,7 +9,7 @@ from airfoil_ros.model.aeroelastic import (
     default_speeds, divergence, eigen_sweep, flutter, k_method_branches,
     quasi_steady_divergence_speed, TypicalSection,
 )
-from airfoil_ros.tools.demo import config_file
+from airfoil_ros.tools.processes import config_file
 import numpy as np
 
 DEFAULT_SECTION = 'sections/hodges_pierce.yaml'
@@ -140,3 +140,8 @@ def run_flutter(section_path, aero_name, mach, plot_path, print_line=print):
             return 0
         print_line(f'plot: {plot_path}')
     return 0
+
+
+def command(args):
+    """Print a typical section's flutter and divergence speeds; plot V-g and V-omega."""
+    return run_flutter(args.section, args.aero, None if args.matched else args.mach, args.plot)

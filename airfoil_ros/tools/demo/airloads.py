@@ -27,25 +27,13 @@ from airfoil_ros.bag.rosbag2 import BagError
 from airfoil_ros.bag.writer import new_log
 from airfoil_ros.model import AirfoilParams
 from airfoil_ros.tools import fidelity
-from airfoil_ros.tools.node_bench import executable, stop_processes
+from airfoil_ros.tools.processes import config_file, executable, stop_processes
 from diagnostic_msgs.msg import DiagnosticArray
 import numpy as np
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
-
-
-def config_file(name):
-    """Path of a shipped config file: the installed share/ copy, else the source tree's."""
-    try:
-        from ament_index_python.packages import get_package_share_directory
-        path = Path(get_package_share_directory('airfoil_ros')) / 'config' / name
-        if path.exists():
-            return path
-    except (ImportError, LookupError, OSError, ValueError):
-        pass
-    return Path(__file__).resolve().parents[2] / 'config' / name
 
 
 class _Summary(Node):

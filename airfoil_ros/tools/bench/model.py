@@ -19,7 +19,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 
-def _repeat(function, repeats):
+def timed_runs(function, repeats):
     """Run ``function`` ``repeats`` times; return its last result and the times [s]."""
     times = []
     for _ in range(repeats):
@@ -29,7 +29,7 @@ def _repeat(function, repeats):
     return result, times
 
 
-def _summary(times, per):
+def median_and_best(times, per):
     """(median, best) of ``per / time`` for a list of times."""
     return per / statistics.median(times), per / min(times)
 
@@ -49,8 +49,8 @@ def step_cost(params, varying_mach, steps=200_000, repeats=5):
         for a, b, m in zip(alpha, q, mach):
             step(a, b, m)
 
-    _, times = _repeat(run, repeats)
-    return tuple(1e6 / rate for rate in _summary(times, steps))
+    _, times = timed_runs(run, repeats)
+    return tuple(1e6 / rate for rate in median_and_best(times, steps))
 
 
 def pitch_case(params, mach, k, cycles, samples_per_cycle):
@@ -68,8 +68,8 @@ def simulate_rate(params, varying_mach, samples=1_000_000, repeats=5):
     """``simulate`` samples per second (median, best)."""
     t, alpha, q, _, _ = pitch_case(params, 0.5, 0.1, samples // 100, 100)
     mach = 0.5 + 0.2 * np.sin(2 * math.pi * t / t[-1] * 50) if varying_mach else 0.5
-    _, times = _repeat(lambda: simulate(params, t, alpha, q, mach), repeats)
-    return _summary(times, t.size)
+    _, times = timed_runs(lambda: simulate(params, t, alpha, q, mach), repeats)
+    return median_and_best(times, t.size)
 
 
 def solve_ivp_ratio(params, repeats=3):
@@ -112,11 +112,11 @@ def solve_ivp_ratio(params, repeats=3):
     scale = np.max(np.abs(reference))
     rows = []
     for tol in (1e-3, 1e-5, 1e-7):
-        theirs, their_times = _repeat(lambda: lsoda(tol), repeats)
+        theirs, their_times = timed_runs(lambda: lsoda(tol), repeats)
         their_error = np.max(np.abs(theirs - reference)) / scale
         refine = 1
         while True:
-            cn, our_times = _repeat(lambda: ours(refine), repeats)
+            cn, our_times = timed_runs(lambda: ours(refine), repeats)
             our_error = np.max(np.abs(cn - reference)) / scale
             if our_error <= their_error or refine >= 1024:
                 break
@@ -195,8 +195,8 @@ def stall_step_cost(stall, steps=100_000, repeats=5):
         for a, b in zip(alpha, q):
             step(a, b, 0.3)
 
-    _, times = _repeat(run, repeats)
-    return tuple(1e6 / rate for rate in _summary(times, steps))
+    _, times = timed_runs(run, repeats)
+    return tuple(1e6 / rate for rate in median_and_best(times, steps))
 
 
 def stall_simulate_rate(stall, varying_mach, samples=1_000_000, repeats=5):
@@ -207,13 +207,13 @@ def stall_simulate_rate(stall, varying_mach, samples=1_000_000, repeats=5):
     alpha = np.radians(12 + 10 * np.sin(omega * t))
     mach = 0.3 + 0.04 * np.sin(omega * t / 7) if varying_mach else 0.3
     q = math.radians(10) * omega * np.cos(omega * t) * 0.61 / (mach * 340.0)
-    _, times = _repeat(lambda: simulate_stall(params, stall, t, alpha, q, mach), repeats)
-    return _summary(times, samples)
+    _, times = timed_runs(lambda: simulate_stall(params, stall, t, alpha, q, mach), repeats)
+    return median_and_best(times, samples)
 
 
 def run_stall_benchmarks(print_line=print, repeats=5):
     """Print the stall model's figures against the targets of issue 9."""
-    from airfoil_ros.tools.stall_cases import naca0012_table
+    from airfoil_ros.tools.validate.stall_cases import naca0012_table
     stall = StallParams(naca0012_table())
     median, best = stall_step_cost(stall, repeats=repeats)
     print_line(f'  StallModel.step, deep stall:  {median:6.2f} us median, {best:6.2f} us best'

@@ -7,9 +7,9 @@ section_node + airloads_node at 1 kHz (real time, on a shared machine: noisy).
 """
 
 from airfoil_ros.model.aeroelastic import coupled_matrices, eigen_sweep, flutter
-from airfoil_ros.tools.bench import _repeat, _summary
+from airfoil_ros.tools.bench.model import median_and_best, timed_runs
+from airfoil_ros.tools.demo.flutter import run_loop
 from airfoil_ros.tools.flutter import load_section, section_airfoil
-from airfoil_ros.tools.flutter_demo import run_loop
 import numpy as np
 
 
@@ -23,14 +23,14 @@ def model_figures(repeats=5):
         def one_point(aero=aero):
             for speed in speeds[:100]:
                 np.linalg.eigvals(coupled_matrices(section, aero, speed)[0])
-        _, times = _repeat(one_point, repeats)
+        _, times = timed_runs(one_point, repeats)
         figures[f'{label}: coupled_matrices + eigvals, one speed'] = [
-            1.0 / rate for rate in _summary(times, 100)]
-        _, times = _repeat(lambda aero=aero: eigen_sweep(section, aero, speeds), repeats)
-        figures[f'{label}: eigen_sweep, 400 speeds'] = [1.0 / r for r in _summary(times, 1)]
+            1.0 / rate for rate in median_and_best(times, 100)]
+        _, times = timed_runs(lambda aero=aero: eigen_sweep(section, aero, speeds), repeats)
+        figures[f'{label}: eigen_sweep, 400 speeds'] = [1.0 / r for r in median_and_best(times, 1)]
     for label, aero in (('ln', airfoil), ('jones', 'jones'), ('theodorsen', 'theodorsen')):
-        _, times = _repeat(lambda aero=aero: flutter(section, aero), repeats)
-        figures[f'{label}: flutter end to end'] = [1.0 / r for r in _summary(times, 1)]
+        _, times = timed_runs(lambda aero=aero: flutter(section, aero), repeats)
+        figures[f'{label}: flutter end to end'] = [1.0 / r for r in median_and_best(times, 1)]
     return figures
 
 

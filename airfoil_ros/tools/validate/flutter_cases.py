@@ -17,8 +17,8 @@ from airfoil_ros.model.aeroelastic import (
     k_method_branches, loop_flutter_speed, loop_matrices, peak_growth_rate,
     quasi_steady_divergence_speed, simulate_section, theodorsen_flutter,
 )
-from airfoil_ros.tools.cases import Check, Checked
 from airfoil_ros.tools.flutter import load_section, section_airfoil
+from airfoil_ros.tools.validate.cases import Check, Checked
 import numpy as np
 
 LOOP_RATES = (500.0, 1000.0, 2000.0)

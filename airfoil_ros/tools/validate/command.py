@@ -1,0 +1,35 @@
+# Copyright 2026 airfoil_ros developers
+# SPDX-License-Identifier: Apache-2.0
+"""``airfoil-ros validate``: the paper's cases, the flutter cases, the stall frames."""
+
+from pathlib import Path
+
+
+def validate(args):
+    """Run the paper's cases, write each as a bag and a plot, print pass/fail."""
+    from airfoil_ros.tools.validate.cases import all_cases, plot_case, write_case_bag
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    failures = 0
+    for case in all_cases():
+        bag = out / f'{case.name}.mcap'
+        bag.unlink(missing_ok=True)       # regenerated output (a log is never overwritten)
+        bag = write_case_bag(bag, case)
+        plot_case(out / f'{case.name}.png', case)
+        print(f"{'PASS' if case.passed else 'FAIL'}  {case.title}  ({bag.name})")
+        for check in case.checks:
+            print(f"      {'ok ' if check.passed else 'BAD'} {check.description}: "
+                  f'{check.value:.6g} {check.criterion}')
+        failures += not case.passed
+    from airfoil_ros.tools.validate.flutter_cases import validate_flutter
+    failures += validate_flutter(out)
+    print(f'{failures} of the cases failed' if failures else 'all cases passed')
+    if args.frames:
+        from airfoil_ros.tools.validate.stall_cases import validate_frames
+        frames_dir = out / 'mcalister'
+        frames_dir.mkdir(exist_ok=True)
+        failed_targets = validate_frames(frames_dir)
+        print(f'{failed_targets} stall-model targets missed' if failed_targets
+              else 'all stall-model targets met')
+        failures += failed_targets
+    return 1 if failures else 0
