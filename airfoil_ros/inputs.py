@@ -241,12 +241,13 @@ class SampleBuffer:
 
 
 def hermite(s, h, p0, d0, p1, d1):
-    """Cubic Hermite interpolation: position and rate at fraction ``s`` of an interval.
+    """Cubic Hermite interpolation: position, rate and acceleration at fraction ``s``.
 
     The cubic through positions ``p0``, ``p1`` with rates ``d0``, ``d1`` [1/s] at
     the ends of an interval of ``h`` seconds; its error for a smooth motion is
     O(h^4) in the position and O(h^3) in the rate (linear interpolation: O(h^2)
-    and O(h)). ``s`` > 1 extrapolates the same cubic.
+    and O(h)). ``s`` > 1 extrapolates the same cubic. The acceleration [1/s^2]
+    (second derivative) gives the rates the model's cubic hold takes.
     """
     s2 = s * s
     s3 = s2 * s
@@ -254,7 +255,9 @@ def hermite(s, h, p0, d0, p1, d1):
                 + (3.0 * s2 - 2.0 * s3) * p1 + (s3 - s2) * h * d1)
     rate = (6.0 * (s2 - s) * (p0 - p1) / h + (3.0 * s2 - 4.0 * s + 1.0) * d0
             + (3.0 * s2 - 2.0 * s) * d1)
-    return position, rate
+    acceleration = ((12.0 * s - 6.0) * (p0 - p1) / h + (6.0 * s - 4.0) * d0
+                    + (6.0 * s - 2.0) * d1) / h
+    return position, rate, acceleration
 
 
 def linear(s, h, p0, p1):
@@ -454,11 +457,14 @@ class AlignedInputs:
         return None if newest < 0 else self.samples.stamps[newest]
 
     def inputs_at(self, t_ns, known_ns):
-        """Return (alpha, q, mach, beyond_ns, clipped) at ``t_ns``.
+        """Return (alpha, q, mach, beyond_ns, clipped, rates) at ``t_ns``.
 
         From the samples received before ``known_ns``. ``beyond_ns`` is how far
         ``t_ns`` lies past the newest of those samples (0 when they cover it);
-        ``clipped`` whether alpha or q was clipped to its limit. No counting:
+        ``clipped`` whether alpha or q was clipped to its limit; ``rates`` the
+        (alpha_dot [rad/s], q_dot [1/s]) of the Hermite interpolant for the model's
+        cubic hold, or None (linear interpolation, samples without rates, inputs
+        held or clipped). No counting:
         ``replay`` and the re-steps of a correction call it too. None while no
         sample (or, with the ``mach`` topic, no Mach) was received
         yet, or while ``t_ns`` is still before the first sample.
@@ -467,16 +473,19 @@ class AlignedInputs:
         if newest is None:
             return None
         beyond = t_ns - self.samples.stamps[newest]
+        reach = 0
         if beyond > 0:
             policy = self.config.underrun_policy
-            held = self.config.extrapolation_limit_ns if policy == 'extrapolate' else 0
-            t_ns -= beyond - min(beyond, held)
-        alpha, q, mach = self._inputs(t_ns, known_ns, newest)
+            reach = self.config.extrapolation_limit_ns if policy == 'extrapolate' else 0
+            t_ns -= beyond - min(beyond, reach)
+        alpha, q, mach, rates = self._inputs(t_ns, known_ns, newest)
         config = self.config
         clipped_alpha = min(max(alpha, -config.alpha_limit), config.alpha_limit)
         clipped_q = min(max(q, -config.q_limit), config.q_limit)
         clipped = clipped_alpha != alpha or clipped_q != q
-        return clipped_alpha, clipped_q, mach, max(beyond, 0), clipped
+        if clipped or beyond > reach:       # held or clipped: the rates do not apply
+            rates = None
+        return clipped_alpha, clipped_q, mach, max(beyond, 0), clipped, rates
 
     def _newest_known(self, t_ns, known_ns):
         """Index of the newest sample received before ``known_ns``; None if none is usable."""
@@ -514,19 +523,20 @@ class AlignedInputs:
         return values[upper - 1], values[upper], max(t_ns - t0, 0) / (t1 - t0), (t1 - t0) * 1e-9
 
     def _inputs(self, t_ns, known_ns, newest):
+        """Return (alpha, q, mach, rates) at ``t_ns`` (rates: see ``inputs_at``)."""
         config, params = self.config, self.airfoil
         samples = self.samples
         if newest == samples.start:                 # one sample: held, no slopes
             values = samples.values[newest]
             if config.mode == 'stamped':
                 alpha, mach = values[0], values[1]
-                return alpha, 0.0 if config.derivative_q else values[2], mach
+                return alpha, 0.0 if config.derivative_q else values[2], mach, None
             mach = config.fixed_mach or self.mach.value_at(known_ns)
             theta, theta_dot, _, h_dot = values
             return joint_inputs(theta, 0.0 if theta_dot != theta_dot else theta_dot,
                                 0.0 if h_dot != h_dot else h_dot, mach, params.chord,
                                 params.speed_of_sound, config.pitch_axis,
-                                config.alpha_offset) + (mach,)
+                                config.alpha_offset) + (mach, None)
         before, after, s, h = self._interval(t_ns, newest)
         cubic = config.interpolation == 'hermite'
         if config.mode == 'stamped':
@@ -534,28 +544,41 @@ class AlignedInputs:
             rate_scale = params.speed_of_sound / params.chord    # alpha_dot = q M a / c
             if config.derivative_q:
                 alpha, alpha_dot = linear(s, h, before[0], after[0])
-                return alpha, alpha_dot / (mach * rate_scale), mach
+                return alpha, alpha_dot / (mach * rate_scale), mach, None
             if not cubic:
                 return linear(s, h, before[0], after[0])[0], linear(
-                    s, h, before[2], after[2])[0], mach
-            alpha, alpha_dot = hermite(s, h, before[0], before[2] * before[1] * rate_scale,
-                                       after[0], after[2] * after[1] * rate_scale)
-            return alpha, alpha_dot / (mach * rate_scale), mach
+                    s, h, before[2], after[2])[0], mach, None
+            alpha, alpha_dot, alpha_ddot = hermite(
+                s, h, before[0], before[2] * before[1] * rate_scale,
+                after[0], after[2] * after[1] * rate_scale)
+            scale = 1.0 / (mach * rate_scale)
+            return alpha, alpha_dot * scale, mach, (alpha_dot, alpha_ddot * scale)
         mach = config.fixed_mach or self.mach.value_at(known_ns)
-        theta, theta_dot = self._joint(s, h, before[0], before[1], after[0], after[1], cubic)
-        h_dot = self._joint(s, h, before[2], before[3], after[2], after[3], cubic)[1]
+        theta, theta_dot, theta_ddot = self._joint(s, h, before[0], before[1], after[0],
+                                                   after[1], cubic)
+        _, h_dot, h_ddot = self._joint(s, h, before[2], before[3], after[2], after[3], cubic)
         alpha, q = joint_inputs(theta, theta_dot, h_dot, mach, params.chord,
                                 params.speed_of_sound, config.pitch_axis, config.alpha_offset)
-        return alpha, q, mach
+        if theta_ddot is None or h_ddot is None:
+            return alpha, q, mach, None
+        # d/dt of joint_inputs at constant V: the rates of the model's cubic hold.
+        speed = mach * params.speed_of_sound
+        alpha_dot = theta_dot - (h_ddot + (config.pitch_axis - 0.25) * params.chord
+                                 * theta_ddot) / speed
+        return alpha, q, mach, (alpha_dot, theta_ddot * params.chord / speed)
 
     @staticmethod
     def _joint(s, h, p0, d0, p1, d1, cubic):
-        """Position and rate of one joint: Hermite with its velocities, else linear."""
+        """Position, rate and acceleration (None: not known) of one joint.
+
+        Hermite with its velocities; else linear (rates from the slope, or
+        interpolated velocities).
+        """
         if d0 != d0 or d1 != d1:                    # NaN: no velocity in the messages
-            return linear(s, h, p0, p1)
+            return (*linear(s, h, p0, p1), None)
         if cubic:
             return hermite(s, h, p0, d0, p1, d1)
-        return linear(s, h, p0, p1)[0], linear(s, h, d0, d1)[0]
+        return linear(s, h, p0, p1)[0], linear(s, h, d0, d1)[0], None
 
 
 class LatencyBudget:

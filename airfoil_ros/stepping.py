@@ -94,12 +94,13 @@ class Stepper:
         self.lock = lock if lock is not None else nullcontext()
         self.period_ns = run.period_ns
         self.last_instant = None
+        self.last_rates = None      # (alpha_dot, q_dot) at the last instant, or None
         self.last_step_error = None
         self.extrapolation_max_ns = 0
         self.counts = dict.fromkeys((
             'extrapolated', 'extrapolated_held', 'corrections', 'corrected_instants',
             'corrections_abandoned', 'inputs_clipped', 'step_errors', 'states_restored'), 0)
-        self._checkpoint = None     # (model state, last instant) before the provisional steps
+        self._checkpoint = None     # (state, last instant, last rates) before provisional steps
         self._provisional = []      # [(instant, periods)] stepped on extrapolated inputs
 
     def tick(self, tick_ns, periods=1, run=None, reset=False, instants=None,
@@ -126,12 +127,12 @@ class Stepper:
         new_rate = self._configure(run) if run is not None else None
         if reset:
             self.model.reset()
-            self.last_instant = None
+            self.last_instant = self.last_rates = None
             self._drop_checkpoint()
             if self.aligned is not None:    # a locked-out ring restarts at the next sample
                 self.aligned.samples.restart_next = True
         if self.aligned is None:
-            plan = [] if topic_inputs is None else [(tick_ns, (*topic_inputs, 0, False))]
+            plan = [] if topic_inputs is None else [(tick_ns, (*topic_inputs, 0, False, None))]
             correction = None
         else:
             with self.lock:
@@ -181,31 +182,32 @@ class Stepper:
     def _correct(self, inputs):
         """Re-step the provisional instants from the checkpoint with ``inputs``."""
         model = self.model
-        published = model.state, self.last_instant
-        state, last = self._checkpoint
+        published = model.state, self.last_instant, self.last_rates
+        state, last, last_rates = self._checkpoint
         checkpoint, provisional = None, []
         try:
             model.state = state
-            for (instant, periods), (alpha, q, mach, beyond, _) in zip(self._provisional,
-                                                                       inputs):
+            for (instant, periods), (alpha, q, mach, beyond, _, rates) in zip(
+                    self._provisional, inputs):
                 if beyond and checkpoint is None:
-                    checkpoint = (model.state, last)
-                model.step(alpha, q, mach, periods)
-                last = instant
+                    checkpoint = (model.state, last, last_rates)
+                self._advance(alpha, q, mach, periods, last_rates, rates)
+                last, last_rates = instant, rates
                 if beyond:
                     provisional.append((instant, periods))
         except ModelInputError:             # the true inputs left the valid range
-            model.state, self.last_instant = published
+            model.state, self.last_instant, self.last_rates = published
             self.counts['corrections_abandoned'] += 1
             self._drop_checkpoint()
             return
+        self.last_rates = last_rates
         self.counts['corrections'] += 1
         self.counts['corrected_instants'] += len(inputs) - len(provisional)
         self._checkpoint, self._provisional = checkpoint, provisional
 
     def _step(self, instant, given, elapsed_ns):
         """Step the model to ``instant``; return its Step, or None when it was refused."""
-        alpha, q, mach, beyond, clipped = given
+        alpha, q, mach, beyond, clipped, rates = given
         counts, model = self.counts, self.model
         last = self.last_instant
         if self.aligned is None:
@@ -213,9 +215,10 @@ class Stepper:
         else:
             periods = 1 if last is None else step_periods(instant - last, elapsed_ns)
         provisional = beyond > 0 and self.run.inputs.underrun_policy == 'extrapolate'
-        good_state = model.state
+        good_state, good_rates = model.state, self.last_rates
         try:
-            loads = model.step(alpha, q, mach, periods)
+            loads = self._advance(alpha, q, mach, periods, good_rates if last is not None
+                                  else None, rates)
         except ModelInputError as error:    # held inputs left a changed valid range
             counts['step_errors'] += 1
             self.last_step_error = f'step rejected: {error}'
@@ -225,14 +228,14 @@ class Stepper:
             model.state = good_state        # never publish nor keep a poisoned state
             counts['states_restored'] += 1
             return None
-        self.last_instant = instant
+        self.last_instant, self.last_rates = instant, rates
         counts['inputs_clipped'] += clipped
         if provisional:
             counts['extrapolated'] += 1
             counts['extrapolated_held'] += beyond > self.run.inputs.extrapolation_limit_ns
             self.extrapolation_max_ns = max(self.extrapolation_max_ns, beyond)
             if not self._provisional:
-                self._checkpoint = (good_state, last)
+                self._checkpoint = (good_state, last, good_rates)
             self._provisional.append((instant, periods))
             if len(self._provisional) > CORRECTION_CAPACITY:
                 counts['corrections_abandoned'] += 1
@@ -242,6 +245,12 @@ class Stepper:
         if extra is not None:
             values += tuple(extra)
         return Step(instant, values, beyond)
+
+    def _advance(self, alpha, q, mach, periods, start_rates, end_rates):
+        """Step the model: a cubic hold where both ends have rates, else first order."""
+        if start_rates is None or end_rates is None or self.run.stall is not None:
+            return self.model.step(alpha, q, mach, periods)
+        return self.model.step(alpha, q, mach, periods, start_rates, end_rates)
 
 
 def _finite(value):

@@ -12,8 +12,8 @@ name follow it, so several wings run side by side); ``rate_hz`` applies to both;
 interpolated at t - input_delay, so the loads are the model's loads of the
 motion; ``topics`` steps on the latest unstamped values whenever they arrived,
 and its loads are off by as much as the inputs moved meanwhile (``airfoil-ros
-bench --fidelity`` measures both). The aeroelastic loop (section_node + airloads_node) is a launch file
-of its own beside this one.
+bench --fidelity`` measures both). The aeroelastic loop (section_node +
+airloads_node) is a launch file of its own beside this one.
 """
 
 import os

@@ -363,7 +363,7 @@ def test_defect17_04_interpolated_inputs_are_clipped_to_the_limits(mode):
         aligned.samples.push(i * 100 * MS, i * 100 * MS, values, TOLERANCE)
     alphas, qs = [], []
     for tick in range(2, 300, 3):
-        alpha, q, _, _, _ = aligned.inputs_at(tick * MS, 400 * MS)
+        alpha, q, _, _, _, _ = aligned.inputs_at(tick * MS, 400 * MS)
         alphas.append(alpha)
         qs.append(q)
     assert max(map(abs, alphas)) == pytest.approx(0.2, abs=1e-15)    # the cubic: > 1 rad
@@ -383,7 +383,7 @@ def test_extrapolation_continues_the_hermite_cubic_up_to_the_limit_then_holds():
         aligned.samples.push(i * 2 * MS, i * 2 * MS, (position, rate, 0.0, 0.0), TOLERANCE)
     newest = 18 * MS
     for past_ms in (0.5, 1.0, 3.9, 4.0):                    # a cubic: exact extrapolation
-        alpha, _, _, beyond, _ = aligned.inputs_at(newest + int(past_ms * MS), 30 * MS)
+        alpha, _, _, beyond, _, _ = aligned.inputs_at(newest + int(past_ms * MS), 30 * MS)
         theta, theta_dot = _cubic((18 + past_ms) * 1e-3)
         assert beyond == int(past_ms * MS)
         assert alpha == pytest.approx(joint_inputs(theta, theta_dot, 0.0, MACH, PARAMS.chord,
@@ -400,7 +400,7 @@ def test_extrapolation_with_absurd_rates_is_clipped_not_run_away():
     aligned.samples.push(0, 0, (0.0, 1e6, 0.0, 0.0), TOLERANCE)       # 10^6 rad/s
     aligned.samples.push(MS, MS, (0.01, -1e6, 0.0, 0.0), TOLERANCE)
     for past_ms in (1, 5, 10, 1000):
-        alpha, q, _, _, clipped = aligned.inputs_at(MS + past_ms * MS, 2 * MS)
+        alpha, q, _, _, clipped, _ = aligned.inputs_at(MS + past_ms * MS, 2 * MS)
         assert abs(alpha) <= 0.5 and abs(q) <= 1.0 and clipped
 
 

@@ -183,3 +183,42 @@ def test_the_ring_capacity_is_documented_in_the_refusal(limit):
     with pytest.raises(ValueError, match=f'{limit} samples within'):
         for i in range(limit + 1):
             samples.push(i * 10_000, i * 10_000, (0.0, 0.0, 0.0, 0.0), 50 * MS)
+
+
+def test_live_steps_take_the_cubic_hold_with_the_interpolant_rates():
+    # The demo's motion: 5 deg +- 5 deg pitch at k = 0.075, M = 0.4, 92 samples a cycle
+    # (1 kHz), node at 1 kHz. The reference is the model's cubic hold on the exact
+    # alpha, q and their rates at the same instants.
+    from airfoil_ros.model import joint_inputs, simulate
+    mach = 0.4
+    speed = mach * PARAMS.speed_of_sound
+    omega = 2 * 0.075 * speed / PARAMS.chord
+    amplitude = math.radians(5.0)
+
+    def pitch(t):
+        return (amplitude + amplitude * math.sin(omega * t), amplitude * omega
+                * math.cos(omega * t), -amplitude * omega ** 2 * math.sin(omega * t))
+
+    errors = {}
+    for interpolation in ('hermite', 'linear'):
+        stepper = Stepper(run_config('extrapolate', interpolation, fixed_mach=mach))
+        loads = {}
+        for k in range(1, 1200):
+            theta, theta_dot, _ = pitch((k - 1) * 1e-3)
+            stepper.aligned.samples.push((k - 1) * MS, (k - 1) * MS + 200_000,
+                                         (theta, theta_dot, 0.0, 0.0), 50 * MS)
+            for step in stepper.tick(k * MS):
+                loads[step.instant_ns] = step.values
+        instants = sorted(loads)
+        t = np.array(instants) * 1e-9
+        motion = np.array([pitch(x) for x in t])
+        alpha, q = joint_inputs(motion[:, 0], motion[:, 1], 0.0, mach, PARAMS.chord,
+                                PARAMS.speed_of_sound)
+        reference = simulate(PARAMS, t - t[0], alpha, q, np.full_like(t, mach), 'steady',
+                             hold='cubic', alpha_dot=motion[:, 1],
+                             q_dot=motion[:, 2] * PARAMS.chord / speed)
+        live = np.array([loads[i][4] for i in instants])[400:]     # C_M, past the start
+        errors[interpolation] = (np.sqrt(np.mean((live - reference.cm[400:]) ** 2))
+                                 / (0.5 * np.ptp(reference.cm[400:])))
+    assert errors['hermite'] < 1e-4                   # < 0.01 % of the amplitude
+    assert errors['linear'] > 50 * errors['hermite']  # first-order hold: ~0.5 %
