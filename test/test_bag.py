@@ -460,7 +460,7 @@ def _cli(*argv):
 
 
 def test_replay_fails_on_a_non_finite_recorded_load(tmp_path, capsys):
-    from airfoil_ros.tools import cases
+    from airfoil_ros.tools.validate import cases
     case = cases.rotor_case(0.2)
     case.loads.cm[50] = math.nan
     path = cases.write_case_bag(str(tmp_path / 'nan.mcap'), case)
@@ -471,7 +471,7 @@ def test_replay_fails_on_a_non_finite_recorded_load(tmp_path, capsys):
 @pytest.mark.parametrize('tolerance', ('nan', '-1e-9', 'inf'))
 def test_replay_refuses_a_tolerance_that_is_not_finite_and_positive(tmp_path, capsys,
                                                                     tolerance):
-    from airfoil_ros.tools import cases
+    from airfoil_ros.tools.validate import cases
     path = cases.write_case_bag(str(tmp_path / 'ok.mcap'), cases.rotor_case(0.1))
     assert _cli('replay', str(path), f'--tolerance={tolerance}') == 2
     assert f'--tolerance = {float(tolerance)}: expected a finite number >= 0' in (

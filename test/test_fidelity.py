@@ -5,7 +5,7 @@
 from airfoil_ros.model import AirfoilParams, simulate
 from airfoil_ros.motion import build_motion
 from airfoil_ros.tools import fidelity
-from airfoil_ros.tools.demo import config_file
+from airfoil_ros.tools.processes import config_file
 import numpy as np
 import pytest
 
@@ -70,7 +70,7 @@ def test_offline_steps_the_node_grid_across_loads_a_listener_missed():
 
 
 def test_underruns_outside_stalls_count_late_samples_no_floor_stall_explains():
-    from airfoil_ros.tools.node_bench import underruns_outside_stalls
+    from airfoil_ros.tools.bench.fidelity import underruns_outside_stalls
     ms = 1_000_000
     stamps = START_NS + ms * np.arange(100, dtype=np.int64)
     receives = stamps + 300_000
