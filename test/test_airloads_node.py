@@ -292,7 +292,9 @@ def test_stamped_inputs_give_the_offline_solution_of_the_samples(rig):
     assert rig.node._inputs.aligned.underruns == 0
     status, values = rig.latest_diagnostics()
     assert values['input_underruns'] == '0'
-    assert f'{bad} inputs rejected' in status.message
+    # The run's count (a slow run may have had its rejections in an earlier report: the
+    # steady clock watch reports when sim time stands still for 1.5 periods of wall time).
+    assert values['inputs_rejected'] == str(bad)
 
 
 @pytest.mark.parametrize('rig', [{'input_mode': 'joint_states', 'input_delay': 3e-3,

@@ -29,10 +29,12 @@ from airfoil_ros.nodes.section_parameters import (
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 import numpy as np
 import pytest
+from rcl_interfaces.msg import Log
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
@@ -278,6 +280,55 @@ def test_start_up_with_a_bad_section_names_value_and_limit():
 def test_parameter_docs_list_the_section_parameters():
     with open(PARAMETER_DOCS) as stream:
         assert section_markdown_table() in stream.read()
+
+
+def test_defect17_10_perturb_answers_a_burst_of_a_thousand_calls(rig):
+    # rclpy's default service depth 10 answered 53 of 1000 asynchronous calls.
+    client = rig.io.create_client(Trigger, 'section_node/perturb', qos_profile=QoSProfile(
+        depth=1000, reliability=ReliabilityPolicy.RELIABLE))
+    rig.spin_until(client.service_is_ready, rig.executors[:2])
+    futures = [client.call_async(Trigger.Request()) for _ in range(1000)]
+    rig.spin_until(lambda: all(f.done() for f in futures), rig.executors[:2], timeout=60.0)
+    assert all(f.result().success for f in futures)
+
+
+def test_defect17_13_airloads_that_stop_are_an_error_with_a_log_line():
+    # Killed airloads_node: the section steps on the last loads held; that is an ERROR
+    # (with the loads it holds) in diagnostics and in the ROS log, not "moves without loads".
+    rig = LoopRig(section={'diagnostics_period': 0.05})
+    reports, rosout = [], []
+    rig.io.create_subscription(DiagnosticArray, '/diagnostics', reports.append, 10)
+    rig.io.create_subscription(Log, '/rosout', rosout.append, 100)
+    try:
+        rig.tick()
+        rig.publish_loads(('cn', 'cm'), (0.05, -0.01))
+        for _ in range(120):                     # two diagnostics periods, no more loads
+            rig.tick()
+        rig.spin_until(lambda: reports and 'no airloads for' in reports[-1].status[0].message,
+                       rig.executors[:2])
+        status = reports[-1].status[0]
+        assert status.level == DiagnosticStatus.ERROR
+        assert 'the section steps on the last loads held (C_N = 0.05, C_M = -0.01)' in (
+            status.message)
+        rig.spin_until(lambda: any('no airloads for' in m.msg and m.level == Log.ERROR
+                                   for m in rosout), rig.executors[:2])
+    finally:
+        rig.close()
+
+
+def test_defect17_14_an_integer_mu_is_taken_as_a_double():
+    # -p mu:=20 was refused by section_node (declared as a double), taken by airloads_node.
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    try:
+        node = SectionNode(context=context, parameter_overrides=[Parameter('mu', value=20),
+                                                                 Parameter('density', value=1)])
+        assert node.config.section.mu == 20.0 and node.get_parameter('mu').value == 20.0
+        assert node.set_parameters([Parameter('mu', value=30)])[0].successful
+        assert node.get_parameter('mu').value == 30.0
+        node.destroy_node()
+    finally:
+        context.try_shutdown()
 
 
 # --- the loop with airloads_node ------------------------------------------------------

@@ -4,7 +4,9 @@
 
 import time
 
-from airfoil_ros.timing import bare_loop_figures, ClockGrid, Histogram, TickSchedule
+from airfoil_ros.timing import (
+    bare_loop_figures, bound_catch_up, ClockGrid, ClockJump, Histogram, TickSchedule,
+)
 import numpy as np
 import pytest
 
@@ -70,3 +72,29 @@ def test_clock_grid_counts_periods_from_the_clock_and_keeps_the_grid_on_restart(
     grid.restart(9_000)                                 # new period from the last tick
     assert grid.due(9_400, 500) is None
     assert grid.due(10_000, 500) == (2, 10_000, None)
+
+
+def test_defect17_03_clock_grid_restarts_where_the_clock_went_back():
+    grid = ClockGrid()
+    grid.due(1000 * MS, MS)
+    grid.due(1003 * MS, MS)
+    periods, tick_ns, jump = grid.due(400 * MS, MS)     # back 603 ms
+    assert (periods, tick_ns) == (1, 400 * MS)
+    assert jump == ClockJump(1003 * MS, 400 * MS, 0) and jump.seconds == pytest.approx(-0.603)
+    assert 'clock jumped -0.603 s (back): the tick grid restarts at 0.400000 s' == jump.text()
+    assert grid.due(401 * MS, MS) == (1, 401 * MS, None)   # the grid goes on from there
+
+
+@pytest.mark.parametrize('periods, expected', (
+    (1, (1, None)), (1001, (1001, None)),
+    (1002, (1, ClockJump(0, 1002 * MS, 1001))),
+    (3_600_000, (1, ClockJump(0, 3_600_000 * MS, 3_599_999))),
+), ids=('on-time', 'at-the-bound', 'past-the-bound', 'an-hour'))
+def test_defect17_02_catch_up_is_bounded_by_max_catch_up(periods, expected):
+    # max_catch_up 1 s at 1 kHz: 1000 missed periods are caught up, 1001 are a jump.
+    assert bound_catch_up(periods, MS, periods * MS, 1000 * MS) == expected
+
+
+def test_defect17_02_a_jump_says_how_far_and_how_many_instants():
+    assert ClockJump(0, 3600 * 10**9, 3_600_000).text() == (
+        'clock jumped +3600 s: 3 600 000 instants skipped')

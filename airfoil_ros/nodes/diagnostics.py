@@ -118,15 +118,16 @@ def assess(window):
 
 
 def _silence_reason(window):
-    """Why a node that ticked published nothing (the first cause that applies)."""
-    if window.stopped_streams:
-        return 'its inputs stopped'
+    """Why a node that ticked published nothing (every cause that applies)."""
+    causes = []
     if window.underrun_policy == 'wait' and (window.pending or window.underruns):
-        return (f'underrun_policy wait: {window.pending} instants wait for samples as new '
-                'as t - input_delay')
+        causes.append(f'underrun_policy wait: {window.pending} instants wait for samples as '
+                      'new as t - input_delay')
+    if window.stopped_streams:
+        causes.append('its inputs stopped')
     if window.states_restored:
-        return 'every step gave a non-finite state'
-    return 'no step was taken'
+        causes.append('every step gave a non-finite state')
+    return ', '.join(causes) or 'no step was taken'
 
 
 class NodeDiagnostics:

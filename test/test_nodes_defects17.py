@@ -1,0 +1,225 @@
+# Copyright 2026 airfoil_ros developers
+# SPDX-License-Identifier: Apache-2.0
+"""Issue 17's node defects, each by its number: warnings, clock jumps, diagnostics, tables.
+
+Real rclpy and DDS (``rig.Rig``); sim time where the clock is the subject, the tick
+thread where the tick's cost is. Counts carry margins: the machine stalls now and then.
+"""
+
+import threading
+import time
+
+from airfoil_ros.interface import AIRLOADS_FIELDS, STAMPED_INPUT_NAMES
+from airfoil_ros.nodes.parameters import defaults, node_config, ParameterError
+from airfoil_ros.nodes.rate_limited_log import RateLimitedLog
+from airfoil_ros.timing import ClockJump, run_schedule
+import pytest
+from rcl_interfaces.msg import Log
+from rig import Rig, stamp_ns, START_NS
+
+MACH = 0.4
+MS = 1_000_000
+S = 1_000_000_000
+
+
+class _Lines:
+    """A logger that keeps its lines (the RateLimitedLog's contract is what it calls)."""
+
+    def __init__(self):
+        self.lines = []
+
+    def warning(self, text):
+        self.lines.append(('warning', text))
+
+    def error(self, text):
+        self.lines.append(('error', text))
+
+
+@pytest.fixture
+def rig(request):
+    made = Rig(**getattr(request, 'param', {}))
+    yield made
+    made.close()
+
+
+# --- 1: warnings rate-limited before the logger -----------------------------------------
+
+def test_defect17_01_rate_limited_log_writes_one_line_a_second_with_the_count():
+    now = [0]
+    lines = _Lines()
+    log = RateLimitedLog(lines, interval_s=1.0, clock_ns=lambda: now[0])
+    built = []
+    for k in range(10_000):                      # 10 s at 1 kHz, one cause
+        now[0] = k * MS
+        log.warn('alpha', lambda: built.append(k) or f'alpha {k}')
+    log.error('other', 'once')
+    # t = 0, 1, ..., 9 s: one line a second; the message is built only for those.
+    assert len(built) == 10 and built == [1000 * i for i in range(10)]
+    alpha_lines = [text for level, text in lines.lines if text.startswith('alpha')]
+    assert alpha_lines[0] == 'alpha 0'
+    assert all('(999 more since the last such line 1.0 s ago)' in text
+               for text in alpha_lines[1:]), alpha_lines
+    assert lines.lines[-1] == ('error', 'once')
+    assert log.totals == {'alpha': 10_000, 'other': 1}
+    assert log.pending() == {'alpha': 999}
+    log.flush()
+    assert lines.lines[-1] == ('warning', 'alpha: 999 more occurrences since the last line')
+
+
+@pytest.mark.parametrize('rig', [{'sim_time': False}], indirect=True)
+def test_defect17_01_a_warning_every_tick_leaves_the_tick_rate(rig):
+    # alpha = 0.3 rad is beyond alpha_attached_max (15 deg) on every tick at 1 kHz. A
+    # throttled rclpy warn per tick (~0.9 ms) left 14 ticks of 6734 periods; with the
+    # limit before the logger the loop keeps the rate it has without the warning (half
+    # of it at least: both seconds run under the same load).
+    rosout = []
+    rig.io.create_subscription(Log, '/rosout', rosout.append, 100)
+
+    def published_in_a_second(alpha):
+        rig.send(alpha=alpha, q=0.0, mach=MACH)
+        rig.spin_for(0.1)
+        first = len(rig.airloads)
+        rig.spin_for(1.0)
+        return len(rig.airloads) - first
+
+    quiet = published_in_a_second(0.05)
+    warned = published_in_a_second(0.3)
+    assert quiet > 100 and warned >= 0.5 * quiet, (quiet, warned)
+    assert rig.node.limited_log.totals['alpha_beyond_attached'] >= warned
+    lines = [m for m in rosout if m.name == 'airloads_node' and 'exceeds alpha_attached_max'
+             in m.msg]
+    assert 1 <= len(lines) <= 3                  # one line a second (+1 at each edge)
+
+
+# --- 2 and 3: clock jumps ---------------------------------------------------------------
+
+# clock_tolerance 100 s: the samples after a jump can be sent before it.
+STAMPED = {'input_mode': 'stamped', 'input_delay': 0.002, 'clock_tolerance': 100.0}
+
+
+def _send_samples(rig, first_ns, count, alpha=0.05):
+    for i in range(count):
+        rig.send_sample('inputs', first_ns + i * MS, STAMPED_INPUT_NAMES, (alpha, MACH, 0.0))
+
+
+@pytest.mark.parametrize('rig', [STAMPED], indirect=True)
+def test_defect17_02_clock_jump_forward(rig):
+    # A /clock jump of 60 s at 1 kHz in the stamped mode stepped each of the 60 000
+    # missed instants in one tick (after 3600 s: > 12 s without a load, 968 MiB).
+    # Beyond max_catch_up (1 s) the grid goes on from the new time: one step, the
+    # skipped instants counted and reported at ERROR.
+    rig.set_clock(START_NS)
+    _send_samples(rig, START_NS - 5 * MS, 10)
+    for _ in range(3):
+        rig.tick()
+    before = len(rig.airloads)
+    jumped_to = rig.now_ns + 60 * S
+    _send_samples(rig, jumped_to - 4 * MS, 5, alpha=0.06)
+    rig.set_clock(jumped_to)
+    rig.spin_until(lambda: len(rig.airloads) > before)
+    rig.spin_for(0.05)
+    after = rig.airloads[before:]
+    assert len(after) == 1 and stamp_ns(after[0]) == jumped_to - 2 * MS
+    assert dict(zip(AIRLOADS_FIELDS, after[0].position))['alpha'] == pytest.approx(0.06)
+    status, values = rig.latest_diagnostics()
+    assert status.level == status.ERROR
+    assert 'clock jumped +60 s: 59 999 instants skipped' in status.message, status.message
+    assert values['clock_jumps_total'] == '1' and values['instants_skipped_total'] == '59999'
+    status, _ = rig.latest_diagnostics()           # one window only
+    assert 'clock jumped' not in status.message
+
+
+def test_defect17_02_a_jump_of_an_hour_in_topics_mode_is_counted(rig):
+    rig.send(alpha=0.05, q=0.0, mach=MACH)
+    rig.tick()
+    out = rig.tick(periods=3_600_000)
+    assert out['cn'] == pytest.approx(rig.airloads[0].position[3], rel=1e-12)  # state held
+    status, _ = rig.latest_diagnostics()
+    assert status.level == status.ERROR
+    assert 'clock jumped +3600 s: 3 599 999 instants skipped' in status.message
+
+
+def test_defect17_03_topics_mode_keeps_publishing_after_the_clock_goes_back(rig):
+    rig.send(alpha=0.05, q=0.0, mach=MACH)
+    rig.now_ns = 1000 * S
+    for _ in range(3):
+        rig.tick()
+    reports = len(rig.diagnostics)
+    rig.set_clock(400 * S)                     # /clock goes back 600 s
+    out = rig.tick()
+    assert stamp_ns(rig.airloads[-1]) == 400 * S + MS and out['alpha'] == 0.05
+    for _ in range(5):
+        rig.tick()
+    stamps = [stamp_ns(m) for m in rig.airloads[-6:]]
+    assert stamps == [400 * S + k * MS for k in range(1, 7)]
+    rig.set_clock(401 * S + 2 * MS)             # past a diagnostics period after the jump
+    rig.spin_until(lambda: any(stamp_ns(m) > 401 * S for m in rig.diagnostics[reports:]))
+    jumped = [m.status[0] for m in rig.diagnostics[reports:]
+              if 'clock jumped -600.002 s (back): the tick grid restarts at 400.001000 s'
+              in m.status[0].message]     # from the last tick, 1000.003 s, to the next
+    assert len(jumped) == 1 and jumped[0].level == jumped[0].ERROR
+
+
+def test_defect17_02_a_stalled_tick_thread_steps_one_period_and_reports_the_jump():
+    # The thread path of the bound (no ROS): a tick that stalls 300 ms with
+    # max_catch_up 50 ms makes the next tick a ClockJump of >= 250 skipped periods
+    # (a stall of the machine itself may add jumps, never remove this one).
+    stop, ticks, jumps = threading.Event(), [], []
+
+    def tick(periods, lateness_ns, tick_ns):
+        ticks.append(periods)
+        if len(ticks) == 5:
+            time.sleep(0.3)
+        if len(ticks) == 20:
+            stop.set()
+
+    run_schedule(MS, stop, lambda: 100_000, tick, lambda mono_ns: mono_ns,
+                 lambda: 50 * MS, jumps.append)
+    assert all(isinstance(jump, ClockJump) for jump in jumps)
+    assert any(jump.skipped >= 250 for jump in jumps), jumps
+    assert max(ticks) <= 51                      # no tick catches up more than 50 ms
+
+
+# --- 6: diagnostics levels --------------------------------------------------------------
+
+@pytest.mark.parametrize('rig', [dict(STAMPED, underrun_policy='wait', input_timeout=1.0)],
+                         indirect=True)
+def test_defect17_06_waiting_for_a_sender_an_hour_behind_is_an_error(rig):
+    rig.set_clock(4000 * S)
+    _send_samples(rig, 400 * S, 20)
+    for _ in range(20):
+        rig.tick(expect_output=False)
+    assert rig.airloads == []
+    status, _ = rig.latest_diagnostics()
+    assert status.level == status.ERROR, status.message
+    assert 'no output for' in status.message and 'underrun_policy wait' in status.message
+
+
+@pytest.mark.parametrize('rig', [dict(STAMPED, input_timeout=0.05)], indirect=True)
+def test_defect17_06_a_stopped_sender_is_an_error_with_the_reason(rig):
+    rig.set_clock(START_NS)
+    _send_samples(rig, START_NS - 5 * MS, 10)
+    rig.tick()
+    rig.spin_for(0.15)                           # no sample for 3 input_timeouts
+    assert rig.tick() is not None                # held (stale_policy hold)
+    status, _ = rig.latest_diagnostics()
+    assert status.level == status.ERROR
+    assert 'sender stopped: no inputs sample for more than input_timeout = 0.05 s' in (
+        status.message)
+
+
+# --- 15: cn_alpha_table slopes ----------------------------------------------------------
+
+@pytest.mark.parametrize('table, match', (
+    ([0.2, 1e308, 0.8, 6.0], r'cn_alpha_table: the value 1e\+308 at mach 0.2 is outside '
+                             r'\(0, 100\]'),
+    ([0.2, 6.0, 0.8, 0.0], r'the value 0.0 at mach 0.8 is outside \(0, 100\]'),
+    ([0.2, 6.0, 0.8, -6.0], r'the value -6.0 at mach 0.8'),
+), ids=('1e308', 'zero', 'negative'))
+def test_defect17_15_cn_alpha_table_slopes_are_capped_as_cn_alpha(table, match):
+    values = defaults()
+    values['cn_alpha_table'] = table
+    with pytest.raises(ParameterError, match=match):
+        node_config(values)
+    values['cn_alpha_table'] = [0.2, 100.0, 0.8, 6.0]     # the cap itself is accepted
+    assert node_config(values).airfoil.lift_slope(0.2) == 100.0
