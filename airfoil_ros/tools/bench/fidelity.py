@@ -174,6 +174,52 @@ def underruns_outside_stalls(instants, sample_stamps, receives, delay_ns, stalls
     return int(np.count_nonzero(~explained))
 
 
+def correction_cost_us(instants=20, repeats=200):
+    """Time a correction of ``instants`` extrapolated instants (``stepping.Stepper``).
+
+    A 1 kHz joint_states stream (Hermite, extrapolate, 2 ms delay) stalls for
+    ``instants`` ticks, then its samples arrive: the tick that takes them re-steps
+    the instants from the checkpoint and steps its own. Returns (median, p99) of that
+    tick's CPU time minus an ordinary tick's median [us].
+    """
+    from airfoil_ros.inputs import InputConfig
+    from airfoil_ros.model import AirfoilParams
+    from airfoil_ros.stepping import RunConfig, Stepper
+    ms = 1_000_000
+    config = InputConfig(
+        mode='joint_states', delay_ns=2 * ms, clock_tolerance_ns=50 * ms,
+        underrun_policy='extrapolate', wait_limit_ns=500 * ms, interpolation='hermite',
+        extrapolation_limit_ns=10 * ms, derivative_q=False, pitch_joint='pitch',
+        plunge_joint='', pitch_axis=0.25, alpha_offset=0.0, fixed_mach=0.4,
+        alpha_limit=math.pi, q_limit=1.0)
+    run = RunConfig(airfoil=AirfoilParams(), rate_hz=1000.0, initial='steady',
+                    inputs=config, stall=None)
+    corrections, ordinary = [], []
+    for _ in range(repeats):
+        stepper = Stepper(run)
+        samples = stepper.aligned.samples
+        for k in range(1, 50 + instants + 2):
+            tick = k * ms
+            late = 40 <= k < 40 + instants          # samples 40 .. held back
+            if not late:
+                for i in range(max(0, k - 1 - (instants if k == 40 + instants else 0)), k):
+                    t = i * 1e-3
+                    samples.push(i * ms, tick - 1, (0.1 * math.sin(68.0 * t),
+                                                    6.8 * math.cos(68.0 * t), 0.0, 0.0),
+                                 50 * ms)
+            start = time.perf_counter_ns()
+            stepper.tick(tick)
+            elapsed = time.perf_counter_ns() - start
+            if k == 40 + instants:
+                corrections.append(elapsed)
+            elif k > 10:
+                ordinary.append(elapsed)
+        assert stepper.counts['corrections'] == 1, stepper.counts
+    base = float(np.median(ordinary))
+    return ((float(np.median(corrections)) - base) / 1000,
+            (float(np.percentile(corrections, 99)) - base) / 1000)
+
+
 def _delay_ns(node_args):
     # The last assignment wins, as for the node.
     delays = [argument for argument in node_args if argument.startswith('input_delay:=')]
@@ -190,6 +236,9 @@ def run_fidelity_benchmarks(node_rates, motion_rates, duration_s, modes=None,
     print_line(f'airloads_node fidelity benchmark: {duration_s:g} s a case, demo motion '
                '(Fig. 8 case: M 0.4, k 0.075, 92 samples a cycle at 1 kHz) from motion_node '
                'in another process')
+    median, p99 = correction_cost_us()
+    print_line(f'  a correction of 20 extrapolated instants (stepping.Stepper, in this '
+               f'process): {median:.0f} us median, {p99:.0f} us p99, beyond an ordinary tick')
     from airfoil_ros.model import AirfoilParams
     from airfoil_ros.tools.fidelity import discretization_figures
     for node_rate in node_rates:
