@@ -104,7 +104,7 @@ class Stepper:
         self._provisional = []      # [(instant, periods)] stepped on extrapolated inputs
 
     def tick(self, tick_ns, periods=1, run=None, reset=False, instants=None,
-             topic_inputs=None):
+             topic_inputs=None, jumped=False):
         """Take one tick; return its steps ([Step], possibly empty).
 
         Parameters
@@ -117,6 +117,9 @@ class Stepper:
             A new configuration taking effect at this tick.
         reset : bool
             Return the model to its initial condition first.
+        jumped : bool
+            The clock jumped beyond ``max_catch_up`` before this tick: the state is
+            held, and the next step spans one period from it.
         instants : list of int, optional
             Stamped modes: the instants to step (replay: the logged ones); default
             ``AlignedInputs.due``.
@@ -125,10 +128,11 @@ class Stepper:
         """
         elapsed_ns = self.period_ns
         new_rate = self._configure(run) if run is not None else None
-        if reset:
-            self.model.reset()
+        if reset or jumped:
             self.last_instant = self.last_rates = None
             self._drop_checkpoint()
+        if reset:
+            self.model.reset()
             if self.aligned is not None:    # a locked-out ring restarts at the next sample
                 self.aligned.samples.restart_next = True
         if self.aligned is None:

@@ -1,16 +1,19 @@
 # Copyright 2026 airfoil_ros developers
 # SPDX-License-Identifier: Apache-2.0
-"""Offline replay of a recorded run: re-run the input path and the model on the log.
+"""Offline replay of a recorded run: re-run the node's tick on the log.
 
 The node logs, for every step, the inputs it used and the loads it computed
 (``airloads``: log time = tick time, header stamp = the instant the loads
 belong to), the stamped input messages as received (log time = receive time),
-plus its configuration and resets as metadata records. In the ``stamped`` and
-``joint_states`` modes the replay feeds the logged samples to the node's own
-``inputs.AlignedInputs`` tick by tick (a tick sees what was received by its
-time), so interpolation, kinematics and underruns are re-run, not read back; the
-model is deterministic, so the recomputed inputs and loads equal the recorded
-ones to rounding. Topics are found by suffix (a bag recorded under a namespace).
+plus its validated configuration, resets and clock jumps as metadata records.
+``replay_run`` rebuilds the configuration from the log (``run_config``: the
+node's own validation, no defaults of its own) and runs the node's tick,
+``stepping.Stepper``, at every logged tick with the samples received before it:
+interpolation, extrapolation and its corrections, kinematics, clipping, rate
+changes and late steps are re-run, not read back. The model is deterministic, so
+the recomputed inputs and loads equal the recorded ones to rounding. A ``topics``
+run with one configuration is replayed in one vectorized ``simulate`` per reset.
+Topics are found by suffix (a bag recorded under a namespace).
 """
 
 from dataclasses import dataclass, field
@@ -43,6 +46,7 @@ class Recording:
     values: np.ndarray                      # (N, 7): alpha, q, mach, cn, cm, cc, cd
     configs: List[Tuple[int, dict]]         # (from tick ns, airfoil_ros metadata)
     resets: List[int]                       # tick ns at which the model was reset
+    jumps: List[int] = field(default_factory=list)   # ticks after a clock jump [ns]
     loads_stamps_ns: np.ndarray = None      # header stamps: tick - input_delay [ns]
     mode: str = 'topics'
     inputs: Dict[str, Columns] = field(default_factory=dict)   # stamped inputs, mach
@@ -89,7 +93,7 @@ def find_topic(names, name, namespace=None):
 
 def read_recording(path, namespace=None):
     """Read the per-tick record, the stamped inputs and the airfoil_ros metadata of a bag."""
-    configs, resets = [], []
+    configs, resets, jumps = [], [], []
     # A first pass (no messages decoded) for the metadata and the topic names.
     found = scan(path)
     for name, data in found.metadata:
@@ -97,6 +101,8 @@ def read_recording(path, namespace=None):
             configs.append((int(data['from_tick_ns']), data))
         elif name == 'airfoil_ros.reset':
             resets.append(int(data['tick_ns']))
+        elif name == 'airfoil_ros.clock_jump':
+            jumps.append(int(data['tick_ns']))
     if not configs:
         raise BagError(f'{path} has no airfoil_ros metadata record: not written by '
                        'airloads_node')
@@ -118,8 +124,8 @@ def read_recording(path, namespace=None):
         raise BagError(f'{topic}: {loads.position.shape[1]} values a message, expected '
                        f'{len(AIRLOADS_FIELDS)} ({", ".join(AIRLOADS_FIELDS)})')
     inputs = {name[len(prefix):]: columns[name] for name in input_topics if name in columns}
-    return Recording(loads.log_ns, loads.position, configs, resets, loads.stamp_ns, mode,
-                     inputs, topic)
+    return Recording(loads.log_ns, loads.position, configs, resets, jumps, loads.stamp_ns,
+                     mode, inputs, topic)
 
 
 def _airfoil(config):
@@ -150,20 +156,21 @@ def replay_run(recording):
     feed = _SampleFeed(recording, stepper.aligned, first)
     inputs = np.full((len(ticks), 3), np.nan)
     loads = np.full((len(ticks), 4), np.nan)
-    resets = set(recording.resets)
-    for tick in sorted(set(rows_of) | set(runs) | resets):
+    resets, jumps = set(recording.resets), set(recording.jumps)
+    for tick in sorted(set(rows_of) | set(runs) | resets | jumps):
         feed.until(tick)
         run, reset, rows = runs.get(tick), tick in resets, rows_of.get(tick, [])
+        jumped = tick in jumps
         if stepper.aligned is None:
             for k, row in enumerate(rows or [None]):
                 steps = stepper.tick(tick, run=run if k == 0 else None,
-                                     reset=reset and k == 0,
+                                     reset=reset and k == 0, jumped=jumped and k == 0,
                                      topic_inputs=None if row is None else recorded[row])
                 for step in steps:
                     inputs[row], loads[row] = step.values[:3], step.values[3:7]
             continue
         row_of = {instants[row]: row for row in rows}
-        for step in stepper.tick(tick, run=run, reset=reset,
+        for step in stepper.tick(tick, run=run, reset=reset, jumped=jumped,
                                  instants=[instants[row] for row in rows]):
             row = row_of[step.instant_ns]
             inputs[row], loads[row] = step.values[:3], step.values[3:7]
@@ -266,7 +273,7 @@ def compare(path, namespace=None):
     q, mach). Non-finite recorded values make their error NaN (a failure).
     """
     recording = read_recording(path, namespace)
-    if recording.mode == 'topics' and len(recording.configs) == 1:
+    if recording.mode == 'topics' and len(recording.configs) == 1 and not recording.jumps:
         inputs, replayed = recording.values[:, :3], replay_loads(recording)
     else:
         inputs, replayed = replay_run(recording)
