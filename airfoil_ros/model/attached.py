@@ -376,9 +376,13 @@ def noncirculatory(params, z, alpha, q, inv_m, cn_alpha):
     return cn_i, cm_i
 
 
-def _loads(params, z, alpha, q, mach, cn_alpha, x_ac, sin, cos):
-    # Output equations of the lagged-angle form (doc/model.md); arithmetic only, so z
-    # may hold floats or arrays.
+def lag_loads(params, z, alpha, q, mach, cn_alpha, x_ac, sin, cos):
+    """Airloads of the eight lags z at alpha, q, Mach (C_N_alpha, x_ac at that Mach).
+
+    The output equations of the lagged-angle form (doc/model.md); arithmetic only,
+    so z may hold floats or arrays (``sin``, ``cos``: math's or numpy's), and the
+    parameters of ``params`` may be arrays of one value a section.
+    """
     p = params
     alpha_e = p.a1 * z[0] + p.a2 * z[1]
     cn_c = cn_alpha * alpha_e
@@ -496,8 +500,8 @@ def indicial_response(params, mach, s, input='alpha'):  # noqa: A002 (the API's 
     lam = np.array(decay_rates(params, mach))
     z = v * -np.expm1(lam * t[..., None])
     zt = np.moveaxis(z, -1, 0)
-    loads = _loads(params, zt, u[0], u[1], mach, params.lift_slope(mach),
-                   params.aerodynamic_centre(mach), math.sin, math.cos)
+    loads = lag_loads(params, zt, u[0], u[1], mach, params.lift_slope(mach),
+                      params.aerodynamic_centre(mach), math.sin, math.cos)
     return loads.cn, loads.cm
 
 
@@ -788,8 +792,8 @@ class Model:
         z = self.lags.advance(alpha, q, mach, periods, start_rates, end_rates)
         state = self.lags.state
         cn_alpha, x_ac = self._outputs_at(state.mach)
-        return _loads(self.params, z, state.alpha, state.q, state.mach, cn_alpha, x_ac,
-                      math.sin, math.cos)
+        return lag_loads(self.params, z, state.alpha, state.q, state.mach, cn_alpha, x_ac,
+                         math.sin, math.cos)
 
 
 def check_samples(params, t, alpha, q, mach):
@@ -899,8 +903,8 @@ def simulate(params: 'AirfoilParams', t, alpha, q, mach, initial: str = 'steady'
     out = np.empty((4, t.size))
     for samples, z in lag_chunks(params, t, alpha, q, mach, initial, hold, rates):
         m = float(mach) if mach.ndim == 0 else mach[samples]
-        loads = _loads(params, z, alpha[samples], q[samples], m, params.lift_slope(m),
-                       params.aerodynamic_centre(m), np.sin, np.cos)
+        loads = lag_loads(params, z, alpha[samples], q[samples], m, params.lift_slope(m),
+                          params.aerodynamic_centre(m), np.sin, np.cos)
         for row, value in zip(out[:, samples], loads):
             row[...] = value
     return Airloads(*out)

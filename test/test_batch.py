@@ -1,0 +1,172 @@
+# Copyright 2026 airfoil_ros developers
+# SPDX-License-Identifier: Apache-2.0
+"""BatchModel: N sections stepped together, each equal to an independent Model."""
+
+import math
+
+from airfoil_ros.model import AirfoilParams, joint_inputs, MachTable, Model, ModelInputError
+from airfoil_ros.model import ParameterError, simulate
+from airfoil_ros.model.batch import BatchModel, BatchState, section_params, simulate_sections
+import numpy as np
+import pytest
+
+N = 7
+CHORDS = np.linspace(0.15, 0.6, N)
+DT = 0.001
+
+
+def unequal_params():
+    """One AirfoilParams a section: unequal chords, x_ac, a tabled lift slope, kr."""
+    params = []
+    for index, chord in enumerate(CHORDS):
+        extra = {}
+        if index == 2:
+            extra['cn_alpha'] = MachTable((0.1, 0.9), (5.8, 7.9))
+        if index == 4:
+            extra['x_ac'] = 0.23
+            extra['kr'] = 1.0
+        params.append(AirfoilParams(chord=float(chord), **extra))
+    return params
+
+
+def section_inputs(steps):
+    """(alpha, q, mach) of shape (steps, N): unequal motions and Mach, Mach varying."""
+    t = np.arange(steps)[:, None] * DT
+    phase = np.linspace(0.0, 2.0, N)
+    alpha = 0.05 + 0.08 * np.sin(60.0 * t + phase) + 0.01 * np.sin(180.0 * t)
+    q = 0.02 * np.cos(60.0 * t + phase)
+    mach = np.linspace(0.2, 0.7, N) + 0.05 * np.sin(5.0 * t)
+    return alpha, q, mach
+
+
+@pytest.mark.parametrize('initial', ('steady', 'rest'))
+def test_each_section_equals_an_independent_model(initial):
+    params = unequal_params()
+    alpha, q, mach = section_inputs(400)
+    batch = BatchModel(params, DT, initial)
+    models = [Model(p, DT, initial) for p in params]
+    for step in range(alpha.shape[0]):
+        periods = 2 if step == 200 else 1             # one catch-up step
+        got = batch.step(alpha[step], q[step], mach[step], periods)
+        for index, model in enumerate(models):
+            want = model.step(alpha[step, index], q[step, index], mach[step, index],
+                              periods)
+            for name, value in zip(('cn', 'cm', 'cc', 'cd'), want):
+                assert getattr(got, name)[index] == pytest.approx(value, rel=1e-13,
+                                                                  abs=1e-13)
+    state = batch.state
+    for index, model in enumerate(models):
+        np.testing.assert_allclose(state.z[index], model.state.z, rtol=1e-13, atol=1e-15)
+        assert state.mach[index] == model.state.mach
+
+
+def test_cubic_step_of_each_section_equals_its_model():
+    params = unequal_params()
+    alpha, q, mach = section_inputs(60)
+    alpha_dot = np.gradient(alpha, DT, axis=0)
+    q_dot = np.gradient(q, DT, axis=0)
+    batch = BatchModel(params, DT)
+    models = [Model(p, DT) for p in params]
+    batch.step(alpha[0], q[0], mach[0])
+    for index, model in enumerate(models):
+        model.step(alpha[0, index], q[0, index], mach[0, index])
+    for step in range(1, alpha.shape[0]):
+        got = batch.step(alpha[step], q[step], mach[step],
+                         start_rates=(alpha_dot[step - 1], q_dot[step - 1]),
+                         end_rates=(alpha_dot[step], q_dot[step]))
+        for index, model in enumerate(models):
+            want = model.step(alpha[step, index], q[step, index], mach[step, index],
+                              start_rates=(alpha_dot[step - 1, index], q_dot[step - 1, index]),
+                              end_rates=(alpha_dot[step, index], q_dot[step, index]))
+            assert got.cn[index] == pytest.approx(want.cn, rel=1e-13, abs=1e-13)
+            assert got.cm[index] == pytest.approx(want.cm, rel=1e-13, abs=1e-13)
+
+
+def test_shared_params_with_chords_and_a_shared_float_mach():
+    batch = BatchModel(AirfoilParams(), DT, chords=CHORDS)
+    models = [Model(AirfoilParams(chord=float(c)), DT) for c in CHORDS]
+    for step in range(50):
+        alpha = 0.1 * math.sin(0.3 * step) * np.ones(N)
+        got = batch.step(alpha, 0.0, 0.45)
+        for index, model in enumerate(models):
+            assert got.cm[index] == pytest.approx(model.step(alpha[index], 0.0, 0.45).cm,
+                                                  rel=1e-13, abs=1e-13)
+
+
+def test_simulate_sections_equals_simulate_of_each_section():
+    params = unequal_params()
+    alpha, q, mach = section_inputs(300)
+    t = np.arange(300) * DT
+    for hold in ('linear', 'cubic'):
+        loads = simulate_sections(params, t, alpha, q, mach[0], hold=hold)
+        assert loads.cn.shape == (300, N)
+        for index, p in enumerate(params):
+            want = simulate(p, t, alpha[:, index], q[:, index], mach[0, index], hold=hold)
+            np.testing.assert_allclose(loads.cm[:, index], want.cm, rtol=1e-13, atol=1e-15)
+
+
+def test_state_round_trip_and_reset():
+    batch = BatchModel(unequal_params(), DT)
+    alpha, q, mach = section_inputs(30)
+    for step in range(20):
+        batch.step(alpha[step], q[step], mach[step])
+    saved = batch.state
+    ahead = [batch.step(alpha[step], q[step], mach[step]) for step in range(20, 30)]
+    batch.state = saved
+    again = [batch.step(alpha[step], q[step], mach[step]) for step in range(20, 30)]
+    for first, second in zip(ahead, again):
+        np.testing.assert_array_equal(first.cn, second.cn)
+    batch.reset()
+    assert batch.state is None
+    batch.step(alpha[0], q[0], mach[0])
+    np.testing.assert_allclose(batch.state.z[:, 2], alpha[0], rtol=0, atol=0)  # steady
+
+
+def test_joint_inputs_use_each_sections_chord_and_pitch_axis():
+    axes = np.linspace(0.2, 0.5, N)
+    batch = BatchModel(AirfoilParams(), DT, chords=CHORDS, pitch_axes=axes)
+    alpha, q = batch.joint_inputs(0.1, 2.0, 0.3, 0.4)
+    for index in range(N):
+        want = joint_inputs(0.1, 2.0, 0.3, 0.4, CHORDS[index], 340.3, axes[index])
+        assert alpha[index] == pytest.approx(want[0], rel=1e-15)
+        assert q[index] == pytest.approx(want[1], rel=1e-15)
+
+
+def test_bad_input_names_the_section_and_keeps_the_state():
+    batch = BatchModel(unequal_params(), DT)
+    alpha, q, mach = section_inputs(2)
+    batch.step(alpha[0], q[0], mach[0])
+    before = batch.state
+    bad_alpha = alpha[1].copy()
+    bad_alpha[3] = math.nan
+    with pytest.raises(ModelInputError, match=r'alpha\[3\] = nan is not finite'):
+        batch.step(bad_alpha, q[1], mach[1])
+    bad_q = q[1].copy()
+    bad_q[5] = math.inf
+    with pytest.raises(ModelInputError, match=r'q\[5\] = inf is not finite'):
+        batch.step(alpha[1], bad_q, mach[1])
+    bad_mach = mach[1].copy()
+    bad_mach[2] = 0.95            # section 2's lift-slope table ends at 0.9
+    with pytest.raises(ModelInputError, match=r'section 2: mach = 0.95 is outside'):
+        batch.step(alpha[1], q[1], bad_mach)
+    with pytest.raises(ModelInputError, match=r'alpha has shape \(3,\): expected \(7,\)'):
+        batch.step(np.zeros(3), q[1], mach[1])
+    with pytest.raises(ModelInputError, match=r'end_rates q_dot\[0\] = nan is not finite'):
+        batch.step(alpha[1], q[1], mach[1], start_rates=(0.0, 0.0),
+                   end_rates=(0.0, np.full(N, math.nan)))
+    after = batch.state
+    for field in BatchState._fields:
+        np.testing.assert_array_equal(getattr(after, field), getattr(before, field))
+
+
+def test_bad_sections_are_refused():
+    with pytest.raises(ParameterError, match=r'section counts disagree'):
+        section_params([AirfoilParams()] * 3, chords=[0.1, 0.2])
+    with pytest.raises(ParameterError, match=r'no sections'):
+        section_params(AirfoilParams())
+    with pytest.raises(ParameterError, match=r'section 1: chord = -0.2 must be > 0'):
+        section_params(AirfoilParams(), chords=[0.1, -0.2])
+    with pytest.raises(ParameterError, match=r'params\[1\] = 3: expected an AirfoilParams'):
+        section_params([AirfoilParams(), 3])
+    with pytest.raises(ParameterError, match=r'pitch_axes\[1\] = 1.5 is outside \[0, 1\]'):
+        BatchModel(AirfoilParams(), DT, pitch_axes=[0.25, 1.5])
