@@ -212,41 +212,6 @@ def run_schedule(period_ns, stop, wake_early_ns, tick, tick_time_ns, max_catch_u
             schedule.retime(new_period, time.monotonic_ns())
 
 
-def bare_loop_figures(rate_hz, duration_s, wake_early_ns=100_000, stall_ns=None):
-    """Run a bare tick loop (no ROS, no work) in this thread: the machine's floor.
-
-    Returns a dict of ticks, missed ticks, miss events and lateness p50/p99/max [us];
-    with ``stall_ns``, also ``stalls``: [due, woken] wall-clock times [ns]
-    (``time.time_ns``, the clock of ROS time) of every wake-up later than that
-    after the first tick it missed was due.
-    """
-    set_timer_slack(1)
-    wall_offset = time.time_ns() - time.monotonic_ns()
-    schedule = TickSchedule(round(1e9 / rate_hz), time.monotonic_ns())
-    lateness = Histogram()
-    ticks = missed = events = 0
-    stalls = []
-    end = time.monotonic_ns() + int(duration_s * 1e9)
-    while time.monotonic_ns() < end:
-        schedule.wait(wake_early_ns)
-        woken = time.monotonic_ns()
-        due_ns = schedule.start_ns + (schedule.index + 1) * schedule.period_ns
-        periods, late = schedule.advance(woken)
-        lateness.add(late)
-        ticks += 1
-        if periods > 1:
-            missed += periods - 1
-            events += 1
-        if stall_ns is not None and woken - due_ns > stall_ns:     # from the first missed
-            stalls.append([due_ns + wall_offset, woken + wall_offset])
-    figures = {'ticks': ticks, 'missed': missed, 'events': events,
-               'p50': lateness.percentile_us(50), 'p99': lateness.percentile_us(99),
-               'max': lateness.max_ns / 1000}
-    if stall_ns is not None:
-        figures['stalls'] = stalls
-    return figures
-
-
 def set_timer_slack(slack_ns=1):
     """Set this thread's timer slack (Linux prctl); return an error text or None."""
     libc_name = ctypes.util.find_library('c')
@@ -265,28 +230,3 @@ def set_fifo_priority(priority):
     except (AttributeError, OSError) as error:
         return str(error)
     return None
-
-
-def process_cpu_seconds(pid):
-    """User plus system CPU time of process ``pid`` [s], from /proc."""
-    with open(f'/proc/{pid}/stat') as stream:
-        fields = stream.read().rsplit(')', 1)[1].split()
-    return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
-
-
-def child_pids(pid):
-    """Process ids of the children of ``pid`` (e.g. the MCAP writer process)."""
-    children = []
-    for task in os.listdir(f'/proc/{pid}/task'):
-        with open(f'/proc/{pid}/task/{task}/children') as stream:
-            children += [int(child) for child in stream.read().split()]
-    return children
-
-
-def process_rss_bytes(pid):
-    """Resident set size of process ``pid`` [bytes], from /proc."""
-    with open(f'/proc/{pid}/status') as stream:
-        for line in stream:
-            if line.startswith('VmRSS:'):
-                return int(line.split()[1]) * 1024
-    raise ValueError(f'no VmRSS for pid {pid}')

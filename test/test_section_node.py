@@ -447,7 +447,7 @@ def test_dds_loop_in_real_time_decays_below_and_grows_above_flutter(ratio):
 
 
 def test_flutter_demo_runs_the_loop_and_reports_its_figures():
-    from airfoil_ros.tools.flutter_demo import run_loop
+    from airfoil_ros.tools.demo.flutter import run_loop
     lines = []
     result = run_loop(1.2, 1.0, print_line=lines.append,
                       domain_id=int(os.environ.get('ROS_DOMAIN_ID', '51')))

@@ -4,9 +4,8 @@
 
 import time
 
-from airfoil_ros.timing import (
-    bare_loop_figures, bound_catch_up, ClockGrid, ClockJump, Histogram, TickSchedule,
-)
+from airfoil_ros.timing import bound_catch_up, ClockGrid, ClockJump, Histogram, TickSchedule
+from airfoil_ros.tools.bench.machine import bare_loop_figures
 import numpy as np
 import pytest
 
