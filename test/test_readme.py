@@ -28,8 +28,6 @@ LINK = re.compile(r'!?\[[^\]]*\]\(([^)\s]+)\)')
 # Paths that name something outside the repository: the shared folder this project was
 # specified from, and absolute paths into the machine it was written on.
 OUTSIDE = re.compile(r'(?<![\w.])(?:\.\./)*shared/|/work/|/tmp/|/home/')
-# Pages whose owner has yet to replace such a path (issue 18): checked once they have.
-OUTSIDE_PENDING = ('dynamic_stall.md',)
 
 
 def _script(name):
@@ -112,9 +110,7 @@ def test_every_file_under_doc_is_reachable_from_the_readme():
     assert not unreachable, f'not linked from README.md or a page it links: {unreachable}'
 
 
-@pytest.mark.parametrize('document', [path for path in DOCUMENTS
-                                      if path.name not in OUTSIDE_PENDING],
-                         ids=lambda path: str(path.relative_to(ROOT)))
+@pytest.mark.parametrize('document', DOCUMENTS, ids=lambda path: str(path.relative_to(ROOT)))
 def test_no_document_names_a_path_outside_the_repository(document):
     found = [f'{document.name}:{number}: {line.strip()}'
              for number, line in enumerate(document.read_text().splitlines(), 1)
