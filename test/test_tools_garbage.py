@@ -259,3 +259,65 @@ def test_reindexed_copy_has_what_rosbag2_and_rosbags_need(tmp_path, capfd, chunk
     status, output = _run(capfd, 'reindex', cut)          # never overwrites
     assert status == 0 and f'{folder} exists: not overwritten' in output
     assert Path(f'{folder}_1').is_dir()
+
+
+@pytest.fixture
+def bag_folder(tmp_path, capfd, chunked_bag):
+    """A bag folder (metadata.yaml + one .mcap) written by ``reindex``."""
+    status, _ = _run(capfd, 'reindex', chunked_bag[0], tmp_path / 'run')
+    assert status == 0
+    return tmp_path / 'run'
+
+
+def _tamper(folder, paths):
+    metadata = folder / 'metadata.yaml'
+    document = yaml.safe_load(metadata.read_text())
+    document['rosbag2_bagfile_information']['relative_file_paths'] = paths
+    metadata.write_text(yaml.safe_dump(document))
+
+
+@pytest.mark.parametrize('tool', ('info', 'replay', 'reindex', 'play'))
+@pytest.mark.parametrize('paths, message', (
+    (lambda folder, outside: [str(outside)], r"names '/.*outside\.mcap', outside the bag folder"),
+    (lambda folder, outside: ['../outside.mcap'], r"names '\.\./outside\.mcap', outside the bag"),
+    (lambda folder, outside: [], r'relative_file_paths is empty: the bag lists no file '
+                                 r'\(the folder holds 1 \.mcap files\)'),
+    (lambda folder, outside: ['run_0.mcap', 'run_0.mcap'], r"names 'run_0\.mcap' twice"),
+    (lambda folder, outside: 'run_0.mcap', r"relative_file_paths = 'run_0\.mcap': expected a "
+                                           r'list of file names'),
+    (lambda folder, outside: ['other.mcap'], r'does not match the folder: listed but not found '
+                                             r'as \.mcap files: other\.mcap; not listed: '
+                                             r'run_0\.mcap'),
+), ids=('absolute', 'dot-dot', 'empty', 'duplicate', 'string', 'mismatch'))
+def test_defect17_12_metadata_paths_outside_bag(tmp_path, capfd, bag_folder, chunked_bag,
+                                                tool, paths, message):
+    # Issue 17 #12: relative_file_paths was followed anywhere (absolute, ..), [] made info
+    # print nothing with rc 0 and reindex write an empty bag, duplicates doubled the
+    # counts, a string was iterated by character. Only what is verified is trusted.
+    import re
+    outside = tmp_path / 'outside.mcap'
+    outside.write_bytes(chunked_bag[0].read_bytes())      # a readable bag to be lured to
+    _tamper(bag_folder, paths(bag_folder, outside))
+    arguments = [tool, bag_folder] + ([tmp_path / 'copy'] if tool == 'reindex' else [])
+    status, output = _run(capfd, *arguments)
+    assert status == 2, output
+    assert output.startswith(f'airfoil-ros {tool}: {bag_folder}/metadata.yaml')
+    assert re.search(message, output), output
+    assert not (tmp_path / 'copy').exists()
+
+
+def test_defect17_12_a_symlink_out_of_the_folder_is_refused(tmp_path, capfd, bag_folder,
+                                                            chunked_bag):
+    outside = tmp_path / 'outside.mcap'
+    outside.write_bytes(chunked_bag[0].read_bytes())
+    (bag_folder / 'run_0.mcap').unlink()
+    (bag_folder / 'run_0.mcap').symlink_to(outside)
+    status, output = _run(capfd, 'info', bag_folder)
+    assert status == 2 and "names 'run_0.mcap', outside the bag folder" in output
+
+
+def test_a_verified_metadata_yaml_is_read(capfd, bag_folder, chunked_bag):
+    status, output = _run(capfd, 'info', bag_folder)
+    assert status == 0, output
+    assert f'files: {bag_folder}/run_0.mcap' in output
+    assert f'messages: {chunked_bag[1].statistics.message_count}' in output

@@ -58,24 +58,64 @@ def is_being_written(path):
 
 
 def mcap_files(path):
-    """List the MCAP files of a bag: the file itself, or those of a bag folder."""
+    """List the MCAP files of a bag: the file itself, or those of a bag folder.
+
+    A folder's ``metadata.yaml`` is trusted only as far as it is verified: its
+    ``relative_file_paths`` must name, once each, files inside the folder that are
+    exactly the folder's ``.mcap`` files; anything else is a ``BagError`` with the
+    reason (a tampered or stale file must not redirect the tools). A metadata.yaml
+    that is not rosbag2's at all is noted and the folder's ``.mcap`` files are read.
+    """
     path = Path(path)
     if path.is_dir():
+        files = sorted(path.glob('*.mcap'))
         metadata = path / 'metadata.yaml'
         if metadata.exists():
             try:
                 info = yaml.safe_load(metadata.read_text())['rosbag2_bagfile_information']
-                return [path / name for name in info['relative_file_paths']]
-            except (yaml.YAMLError, TypeError, KeyError) as error:
+                listed = info['relative_file_paths']
+            except (yaml.YAMLError, TypeError, KeyError, UnicodeDecodeError) as error:
                 _note(f'{metadata} is not a rosbag2 metadata.yaml ({error!r}): reading the '
                       "folder's .mcap files instead")
-        files = sorted(path.glob('*.mcap'))
+            else:
+                return _verified_files(path, metadata, listed, files)
         if not files:
             raise BagError(f'{path} holds no .mcap file')
         return files
     if not path.exists():
         raise BagError(f'{path} does not exist')
     return [path]
+
+
+def _verified_files(folder, metadata, listed, found):
+    """The files ``metadata.yaml`` lists, once each checked against the folder's own."""
+    if not isinstance(listed, list) or not all(isinstance(name, str) for name in listed):
+        raise BagError(f'{metadata}: relative_file_paths = {listed!r}: expected a list of '
+                       'file names')
+    if not listed:
+        raise BagError(f'{metadata}: relative_file_paths is empty: the bag lists no file '
+                       f'(the folder holds {len(found)} .mcap files)')
+    inside = folder.resolve()
+    files = []
+    for name in listed:
+        file_path = folder / name
+        if Path(name).is_absolute() or not file_path.resolve().is_relative_to(inside):
+            raise BagError(f'{metadata}: relative_file_paths names {name!r}, outside the bag '
+                           f'folder {folder}: refused')
+        if file_path in files:
+            raise BagError(f'{metadata}: relative_file_paths names {name!r} twice')
+        files.append(file_path)
+    if set(files) != set(found):
+        missing = sorted(str(p.relative_to(folder)) for p in set(files) - set(found))
+        unlisted = sorted(p.name for p in set(found) - set(files))
+        raise BagError(f'{metadata} does not match the folder: '
+                       + '; '.join(text for text in (
+                           f"listed but not found as .mcap files: {', '.join(missing)}"
+                           if missing else '',
+                           f"not listed: {', '.join(unlisted)}" if unlisted else '') if text)
+                       + ' (was a file added, removed or renamed? `airfoil-ros reindex` '
+                       'of one of its .mcap files writes a consistent folder)')
+    return files
 
 
 def check_start(file_path):
