@@ -6,16 +6,25 @@ Real rclpy and DDS (``rig.Rig``); sim time where the clock is the subject, the t
 thread where the tick's cost is. Counts carry margins: the machine stalls now and then.
 """
 
+import signal
+import subprocess
+import sys
 import threading
 import time
 
-from airfoil_ros.interface import AIRLOADS_FIELDS, STAMPED_INPUT_NAMES
+from airfoil_ros.interface import AIRLOADS_FIELDS, set_stamp, STAMPED_INPUT_NAMES
 from airfoil_ros.nodes.parameters import defaults, node_config, ParameterError
 from airfoil_ros.nodes.rate_limited_log import RateLimitedLog
 from airfoil_ros.timing import ClockJump, run_schedule
+from builtin_interfaces.msg import Time
 import pytest
 from rcl_interfaces.msg import Log
+import rclpy
+from rclpy.executors import SingleThreadedExecutor
+import rclpy.node
 from rig import Rig, stamp_ns, START_NS
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
 
 MACH = 0.4
 MS = 1_000_000
@@ -178,6 +187,67 @@ def test_defect17_02_a_stalled_tick_thread_steps_one_period_and_reports_the_jump
     assert all(isinstance(jump, ClockJump) for jump in jumps)
     assert any(jump.skipped >= 250 for jump in jumps), jumps
     assert max(ticks) <= 51                      # no tick catches up more than 50 ms
+
+
+def test_defect17_02_sigint_is_honoured_right_after_an_hour_jump():
+    # The process of the issue's reproduction: sim time, stamped inputs, /clock at 1 kHz,
+    # then +3600 s. It stepped 3.6 million instants in one tick (no load for > 12 s,
+    # SIGINT ignored for > 20 s); now the first tick after the jump publishes at once
+    # and SIGINT ends the process cleanly.
+    namespace = '/defect17_02'
+    process = subprocess.Popen(
+        [sys.executable, '-m', 'airfoil_ros.nodes.airloads_node', '--ros-args',
+         '-r', f'__ns:={namespace}', '-p', 'use_sim_time:=true', '-p', 'input_mode:=stamped',
+         '-p', 'input_delay:=0.002', '-p', 'clock_tolerance:=3600.0'],
+        stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    node = rclpy.node.Node('defect17_02_rig', context=context)
+    executor = SingleThreadedExecutor(context=context)
+    executor.add_node(node)
+    loads = []
+    node.create_subscription(JointState, f'{namespace}/airloads', loads.append, 1000)
+    clock = node.create_publisher(Clock, '/clock', 10)
+    samples = node.create_publisher(JointState, f'{namespace}/inputs', 1000)
+
+    def spin_until(condition, timeout):
+        end = time.monotonic() + timeout
+        while not condition():
+            assert time.monotonic() < end and process.poll() is None, 'condition not met'
+            executor.spin_once(timeout_sec=0.01)
+
+    def publish(t_ns, alpha):
+        sample = JointState(name=list(STAMPED_INPUT_NAMES), position=[alpha, MACH, 0.0])
+        set_stamp(sample.header.stamp, t_ns)
+        samples.publish(sample)
+        clock.publish(Clock(clock=set_stamp(Time(), t_ns)))
+    try:
+        spin_until(lambda: node.count_subscribers(f'{namespace}/inputs')
+                   and node.count_publishers(f'{namespace}/airloads'), 60.0)
+        t_ns = START_NS
+        while not loads:                         # until the node runs on our clock
+            publish(t_ns, 0.05)
+            t_ns += MS
+            spin_until(lambda: True, 1.0)
+            executor.spin_once(timeout_sec=0.002)
+            assert t_ns < START_NS + 20 * S, 'no loads'
+        jumped_to = t_ns + 3600 * S
+        for k in range(5):
+            publish(jumped_to - 4 * MS + k * MS, 0.06)
+        spin_until(lambda: stamp_ns(loads[-1]) >= jumped_to - 2 * MS, 10.0)
+    finally:
+        executor.shutdown()
+        node.destroy_node()
+        context.try_shutdown()
+    process.send_signal(signal.SIGINT)
+    try:
+        out, _ = process.communicate(timeout=10)
+    finally:
+        if process.poll() is None:
+            process.kill()
+            process.communicate()
+    assert process.returncode == 0, out
+    assert 'clock jumped +3600' in out and 'Traceback' not in out, out
 
 
 # --- 6: diagnostics levels --------------------------------------------------------------
