@@ -263,7 +263,7 @@ def test_reindexed_copy_has_what_rosbag2_and_rosbags_need(tmp_path, capfd, chunk
 
 @pytest.fixture
 def bag_folder(tmp_path, capfd, chunked_bag):
-    """A bag folder (metadata.yaml + one .mcap) written by ``reindex``."""
+    """Write a bag folder (metadata.yaml + one .mcap) with ``reindex``; return its path."""
     status, _ = _run(capfd, 'reindex', chunked_bag[0], tmp_path / 'run')
     assert status == 0
     return tmp_path / 'run'

@@ -88,7 +88,7 @@ def mcap_files(path):
 
 
 def _verified_files(folder, metadata, listed, found):
-    """The files ``metadata.yaml`` lists, once each checked against the folder's own."""
+    """Return the files ``metadata.yaml`` lists, each checked against the folder's own."""
     if not isinstance(listed, list) or not all(isinstance(name, str) for name in listed):
         raise BagError(f'{metadata}: relative_file_paths = {listed!r}: expected a list of '
                        'file names')
