@@ -45,7 +45,7 @@ The mass matrix ``m [[1, b x], [b x, b^2 r2]]`` is positive definite only for
 
 from dataclasses import dataclass, fields, replace
 import math
-from typing import NamedTuple, Optional
+from typing import NamedTuple, Optional, Tuple, Union
 
 from airfoil_ros.model.attached import AirfoilParams, matrices, ParameterError, STATE_NAMES
 from airfoil_ros.model.incompressible import JONES, jones_matrices, theodorsen
@@ -135,26 +135,26 @@ class TypicalSection:
                 'otherwise the mass matrix is not positive definite')
 
     @property
-    def x_theta(self):
+    def x_theta(self) -> float:
         """Mass-centre offset behind the elastic axis, e - a [semichords]."""
         return self.e - self.a
 
     @property
-    def mass(self):
+    def mass(self) -> float:
         """Mass per unit span m = mu pi rho b^2 [kg/m]."""
         return self.mu * math.pi * self.density * self.semichord ** 2
 
     @property
-    def pitch_axis(self):
+    def pitch_axis(self) -> float:
         """Elastic axis as a fraction of the chord from the leading edge, (1 + a)/2."""
         return 0.5 * (1.0 + self.a)
 
     @property
-    def reference_speed(self):
+    def reference_speed(self) -> float:
         """Speed unit of H&P's nondimensional results, b omega_theta [m/s]."""
         return self.semichord * self.omega_theta
 
-    def structural_matrices(self):
+    def structural_matrices(self) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Mass, damping and stiffness matrices of ``[h, theta]`` (module docstring).
 
         Returns
@@ -171,7 +171,7 @@ class TypicalSection:
         return mass, damping, stiffness
 
     @classmethod
-    def from_dict(cls, values):
+    def from_dict(cls, values) -> 'TypicalSection':
         """Build from a mapping holding (at least) every field; other keys are ignored."""
         names = {item.name for item in fields(cls)}
         missing = sorted(names - set(values))
@@ -196,12 +196,12 @@ def _check_speed(speed):
         raise SectionError(f'speed = {speed} m/s must be a finite number > 0')
 
 
-def flow_mach(aero, speed, mach=None):
+def flow_mach(aero, speed, mach=None) -> float:
     """Mach number of the analysis: ``mach`` when given (held), else V / a (matched)."""
     return float(mach) if mach is not None else speed / aero.speed_of_sound
 
 
-def airfoil_at(aero, speed, mach=None):
+def airfoil_at(aero, speed, mach=None) -> Tuple[AirfoilParams, float]:
     """Return the airfoil as the flow (V, M) sees it: a = V / M when the Mach number is held.
 
     ``matrices(params, M)`` takes the speed as ``M a``; at a held Mach number the
@@ -212,7 +212,7 @@ def airfoil_at(aero, speed, mach=None):
     return replace(aero, speed_of_sound=speed / float(mach)), float(mach)
 
 
-def kinematic_inputs(section, speed):
+def kinematic_inputs(section, speed) -> np.ndarray:
     """Leishman-Nguyen inputs ``u = [alpha, q] = T [h, theta, h_dot, theta_dot]``.
 
     A chord point x b aft of mid-chord moves down at ``h_dot + (x - a) b theta_dot``
@@ -230,7 +230,7 @@ def kinematic_inputs(section, speed):
                      [0.0, 0.0, 0.0, 2.0 * b / speed]])
 
 
-def load_map(section, speed):
+def load_map(section, speed) -> np.ndarray:
     """Generalized forces ``[-L, M_ea] = Q [C_N, C_M]`` at speed V [m/s].
 
     ``L = q_inf c C_N`` (normal force ~ lift, small angles) and the moment
@@ -256,7 +256,7 @@ def _structure_first_order(section, mass):
     return a, b
 
 
-def coupled_matrices(section, aero, speed, mach=None):
+def coupled_matrices(section, aero, speed, mach=None) -> Tuple[np.ndarray, Tuple[str, ...]]:
     """First-order system ``y' = A y`` of the section and its airloads at speed V.
 
     Parameters
@@ -355,7 +355,7 @@ class EigenSweep(NamedTuple):
 MODE_NAMES = ('plunge', 'pitch')
 
 
-def eigen_sweep(section, aero, speeds, mach=None):
+def eigen_sweep(section, aero, speeds, mach=None) -> 'EigenSweep':
     """Frequencies and damping of the two structural modes against speed.
 
     Modes are tracked across the sweep: at each speed the upper-half-plane
@@ -416,7 +416,7 @@ class Divergence(NamedTuple):
     highest_speed: float
 
 
-def default_speeds(section, aero, mach=None, points=240):
+def default_speeds(section, aero, mach=None, points=240) -> np.ndarray:
     """Search grid: 0.05 to 6 b omega_theta, capped inside the airfoil's Mach range."""
     low, high = 0.05 * section.reference_speed, 6.0 * section.reference_speed
     if isinstance(aero, AirfoilParams) and mach is None:
@@ -436,7 +436,7 @@ def _growth(section, aero, speed, mach):
     return float(np.max(oscillatory.real))
 
 
-def flutter(section, aero, mach=None, speeds=None):
+def flutter(section, aero, mach=None, speeds=None) -> 'Flutter':
     """Lowest speed where a structural mode's damping crosses zero (damped to growing).
 
     Searched from the lowest speed where every mode is damped. Bracketed on
@@ -445,9 +445,35 @@ def flutter(section, aero, mach=None, speeds=None):
     relative tolerance of 1e-9. ``aero='theodorsen'`` solves
     the same problem in the frequency domain (``theodorsen_flutter``).
 
+    Parameters
+    ----------
+    section : TypicalSection
+    aero : AirfoilParams, 'jones' or 'theodorsen'
+        The airloads: the Leishman-Nguyen model (its chord must be 2 b),
+        Jones's incompressible state space, or Theodorsen's exact C(k).
+    mach : float, optional
+        Hold the Mach number (default: M = V / a at each speed).
+    speeds : array_like, optional
+        Speeds to search [m/s] (default ``default_speeds``).
+
     Returns
     -------
     Flutter
+
+    Examples
+    --------
+    Hodges & Pierce's section (a = -1/5, e = -1/10, mu = 20, r^2 = 6/25,
+    sigma = 2/5), whose flutter speed they quote near 2.17 b omega_theta:
+
+    >>> section = TypicalSection(semichord=0.15, a=-0.2, e=-0.1, mu=20.0, r2=0.24,
+    ...                          sigma=0.4, omega_theta=100.0, density=1.225)
+    >>> for aero in ('theodorsen', 'jones', AirfoilParams(chord=0.3)):
+    ...     point = flutter(section, aero)
+    ...     print(round(point.speed / section.reference_speed, 4), point.mode,
+    ...           round(point.reduced_frequency, 4))
+    2.1839 pitch 0.2972
+    2.1704 pitch 0.2969
+    2.2213 pitch 0.2893
     """
     _check_aero(section, aero)
     if aero == 'theodorsen':
@@ -476,7 +502,7 @@ def flutter(section, aero, mach=None, speeds=None):
                    float(speeds[start]))
 
 
-def divergence(section, aero, mach=None, speeds=None):
+def divergence(section, aero, mach=None, speeds=None) -> 'Divergence':
     """Lowest speed where a real eigenvalue crosses zero (static divergence).
 
     A real eigenvalue through zero changes the sign of det(A); the crossing is
@@ -505,7 +531,7 @@ def divergence(section, aero, mach=None, speeds=None):
                       if isinstance(aero, AirfoilParams) else None, float(speeds[-1]))
 
 
-def quasi_steady_divergence_speed(section, lift_slope=2.0 * math.pi):
+def quasi_steady_divergence_speed(section, lift_slope=2.0 * math.pi) -> float:
     """Return the closed-form U_D for a quasi-steady lift ``L = q c C_La theta`` at c/4.
 
     The typical section's static divergence (H&P Ch. 5): torsion balances the
@@ -520,7 +546,7 @@ def quasi_steady_divergence_speed(section, lift_slope=2.0 * math.pi):
         2.0 * math.pi * section.mu * section.r2 / (lift_slope * (1.0 + 2.0 * section.a)))
 
 
-def theodorsen_flutter(section, reduced_frequencies=None, lift_deficiency=theodorsen):
+def theodorsen_flutter(section, reduced_frequencies=None, lift_deficiency=theodorsen) -> 'Flutter':
     """Flutter by the k method with Theodorsen's exact C(k) (H&P Ch. 5).
 
     For harmonic motion ``[h, theta] e^{i omega t}`` at reduced frequency
@@ -551,7 +577,8 @@ def theodorsen_flutter(section, reduced_frequencies=None, lift_deficiency=theodo
     return Flutter(None, None, None, None, None, float(speed[-1].max()))
 
 
-def k_method_branches(section, reduced_frequencies, lift_deficiency=theodorsen):
+def k_method_branches(section, reduced_frequencies, lift_deficiency=theodorsen
+                      ) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Both k-method branches at each k: speed [m/s], required g [-], omega [rad/s].
 
     Returns
@@ -563,7 +590,7 @@ def k_method_branches(section, reduced_frequencies, lift_deficiency=theodorsen):
     return roots[..., 0], roots[..., 1], roots[..., 2]
 
 
-def jones_lift_deficiency(k):
+def jones_lift_deficiency(k) -> Union[complex, np.ndarray]:
     """C(k) of Jones's approximation: ``1 - A1 k / (k - i b1) - A2 k / (k - i b2)``.
 
     The Laplace transform of ``phi(s) = 1 - sum A_i exp(-b_i s)`` at ``p = i k``,
@@ -603,7 +630,7 @@ def _k_method_roots(section, k, lift_deficiency):
     return sorted(roots, key=lambda root: root[2])
 
 
-def simulate_section(section, aero, speed, t, y0, mach=None):
+def simulate_section(section, aero, speed, t, y0, mach=None) -> Tuple[np.ndarray, Tuple[str, ...]]:
     """Exact free response ``y(t) = expm(A t) y0`` of the coupled system.
 
     Parameters
@@ -639,7 +666,7 @@ def simulate_section(section, aero, speed, t, y0, mach=None):
     return out, names
 
 
-def peak_growth_rate(t, signal, after=-math.inf):
+def peak_growth_rate(t, signal, after=-math.inf) -> float:
     """Exponential growth rate [1/s] of an oscillation: a line through log(peak) vs time.
 
     Uses the positive local maxima of ``signal`` at times after ``after`` [s].
@@ -680,7 +707,7 @@ def _first_order_hold(a, b, h):
     return phi, gamma1 - gamma2, gamma2
 
 
-def structure_step(section, speed, rate_hz):
+def structure_step(section, speed, rate_hz) -> Tuple[np.ndarray, np.ndarray]:
     """Exact step of the structure with the load coefficients held over 1/rate_hz.
 
     ``x_{n+1} = Phi x_n + Gamma [C_N, C_M]`` for ``x = [h, theta, h_dot, theta_dot]``,
@@ -715,17 +742,17 @@ class LoopModel(NamedTuple):
     rate_hz: float
     delay_ticks: int
 
-    def growth_rates(self):
+    def growth_rates(self) -> np.ndarray:
         """Continuous-equivalent growth rates ln|mu| * rate_hz [1/s] of the nonzero eigenvalues."""
         magnitudes = np.abs(np.linalg.eigvals(self.transition))
         return np.log(magnitudes[magnitudes > 0]) * self.rate_hz
 
-    def growth_rate(self):
+    def growth_rate(self) -> float:
         """Return the largest continuous-equivalent growth rate [1/s]."""
         return float(np.max(self.growth_rates()))
 
 
-def loop_matrices(section, aero, speed, rate_hz, delay_ticks, mach=None):
+def loop_matrices(section, aero, speed, rate_hz, delay_ticks, mach=None) -> 'LoopModel':
     """Discrete model of section_node + airloads_node as they run, one tick a step.
 
     Tick n of ``section_node`` advances the structure over [t_{n-1}, t_n] with the
@@ -798,7 +825,8 @@ def _x_slice(lag, na, d):
     return slice(start, start + 4)
 
 
-def loop_flutter_speed(section, aero, rate_hz, delay_ticks, mach=None, speeds=None):
+def loop_flutter_speed(section, aero, rate_hz, delay_ticks, mach=None,
+                       speeds=None) -> Optional[float]:
     """Lowest speed where the loop's largest growth rate crosses zero [m/s], or None.
 
     Bracketed on ``speeds`` (default ``default_speeds``), refined to 1e-9 relative.

@@ -35,7 +35,7 @@ distance ``S = 2 V t / c`` is in semichords, ``k = omega c / (2 V)``.
 from bisect import bisect_right
 from dataclasses import dataclass, fields
 import math
-from typing import NamedTuple, Optional, Tuple, Union
+from typing import Dict, Iterator, NamedTuple, Optional, Tuple, Union
 
 from airfoil_ros.model.incompressible import jones_indicial, jones_matrices, theodorsen
 from airfoil_ros.model.lags import (
@@ -71,6 +71,10 @@ MACH_FLOOR = 0.001
 # Largest reduced frequency of frequency_response: the indicial functions are fitted
 # for k up to about 1; the noncirculatory response grows as k, overflowing near 1e308.
 K_MAX = 1000.0
+
+
+# A float or an array of them (the functions that serve both the stepper and simulate).
+FloatOrArray = Union[float, np.ndarray]
 
 
 class ParameterError(ValueError):
@@ -125,12 +129,12 @@ class MachTable:
         object.__setattr__(self, 'value', value)
 
     @classmethod
-    def from_pairs(cls, pairs):
+    def from_pairs(cls, pairs) -> 'MachTable':
         """Build from ``[(mach, value), ...]``."""
         pairs = list(pairs)
         return cls(tuple(p[0] for p in pairs), tuple(p[1] for p in pairs))
 
-    def __call__(self, mach):
+    def __call__(self, mach) -> FloatOrArray:
         """Interpolate linearly at ``mach`` (float or array); no extrapolation."""
         if isinstance(mach, float):
             i = min(max(bisect_right(self.mach, mach), 1), len(self.mach) - 1)
@@ -247,7 +251,7 @@ class AirfoilParams:
                 f'the Mach tables and limits leave no valid Mach range '
                 f'(from {low} to {high})')
 
-    def to_dict(self):
+    def to_dict(self) -> Dict[str, object]:
         """Plain values (tables as ``{'mach': [...], 'value': [...]}``), e.g. for JSON."""
         values = {}
         for item in fields(self):
@@ -258,7 +262,7 @@ class AirfoilParams:
         return values
 
     @classmethod
-    def from_dict(cls, values):
+    def from_dict(cls, values) -> 'AirfoilParams':
         """Inverse of ``to_dict``."""
         values = dict(values)
         for name in ('cn_alpha', 'x_ac'):
@@ -268,7 +272,7 @@ class AirfoilParams:
         return cls(**values)
 
     @property
-    def mach_range(self):
+    def mach_range(self) -> Tuple[float, float]:
         """(low, high): the Mach range covered by the floor, the limits and the tables.
 
         Closed at both ends, except at M = 1, which is excluded (``high == 1.0``
@@ -280,7 +284,7 @@ class AirfoilParams:
                 low, high = max(low, table.mach[0]), min(high, table.mach[-1])
         return low, high
 
-    def mach_error(self, mach):
+    def mach_error(self, mach) -> Optional[str]:
         """Return why the float ``mach`` is out of range, or None when it is valid."""
         low, high = self.mach_range
         if low <= mach <= high and mach < 1.0:
@@ -289,7 +293,7 @@ class AirfoilParams:
         return (f'mach = {mach} is outside the valid range [{low}, {upper} (the model needs '
                 f'{MACH_FLOOR} <= M < 1, and the Mach tables and limits)')
 
-    def check_mach(self, mach):
+    def check_mach(self, mach) -> np.ndarray:
         """Raise ModelInputError unless every ``mach`` is finite and in range."""
         array = _check_finite('mach', mach)
         low, high = self.mach_range
@@ -299,7 +303,7 @@ class AirfoilParams:
                 float(array[bad].flat[0] if array.ndim else array)))
         return array
 
-    def lift_slope(self, mach):
+    def lift_slope(self, mach) -> FloatOrArray:
         """C_N_alpha at ``mach`` [1/rad] (float or array)."""
         if self.cn_alpha is None:
             return 2.0 * math.pi / (1.0 - mach * mach) ** 0.5
@@ -307,14 +311,14 @@ class AirfoilParams:
             return self.cn_alpha(mach)
         return self.cn_alpha + 0.0 * mach
 
-    def aerodynamic_centre(self, mach):
+    def aerodynamic_centre(self, mach) -> FloatOrArray:
         """x_ac at ``mach`` [fraction of chord] (float or array)."""
         if isinstance(self.x_ac, MachTable):
             return self.x_ac(mach)
         return self.x_ac + 0.0 * mach
 
 
-def decay_rates(params, mach):
+def decay_rates(params, mach) -> Tuple[FloatOrArray, ...]:
     """Return the eight eigenvalues lam_i [1/s] at Mach ``mach`` (float or array).
 
     Only arithmetic operators are used, so this serves floats (the stepper) and
@@ -360,7 +364,7 @@ class Airloads(NamedTuple):
     cd: float
 
 
-def noncirculatory(params, z, alpha, q, inv_m, cn_alpha):
+def noncirculatory(params, z, alpha, q, inv_m, cn_alpha) -> Tuple[FloatOrArray, FloatOrArray]:
     """(C_N^I, C_M^I): the impulsive loads of the lags z at alpha, q and ``inv_m = 1/M``.
 
     With the circulatory pitch-rate moment ``-C_N_alpha z7 / 16`` in C_M^I. The
@@ -376,7 +380,7 @@ def noncirculatory(params, z, alpha, q, inv_m, cn_alpha):
     return cn_i, cm_i
 
 
-def lag_loads(params, z, alpha, q, mach, cn_alpha, x_ac, sin, cos):
+def lag_loads(params, z, alpha, q, mach, cn_alpha, x_ac, sin, cos) -> 'Airloads':
     """Airloads of the eight lags z at alpha, q, Mach (C_N_alpha, x_ac at that Mach).
 
     The output equations of the lagged-angle form (doc/model.md); arithmetic only,
@@ -393,12 +397,12 @@ def lag_loads(params, z, alpha, q, mach, cn_alpha, x_ac, sin, cos):
     return Airloads(cn, cm, cc, cn * sin(alpha) - cc * cos(alpha))
 
 
-def nondimensional_pitch_rate(params, alpha_dot, mach):
+def nondimensional_pitch_rate(params, alpha_dot, mach) -> FloatOrArray:
     """Return ``q = alpha_dot c / V`` [-] with ``V = M a`` (alpha_dot in rad/s)."""
     return alpha_dot * params.chord / (mach * params.speed_of_sound)
 
 
-def matrices(params, mach):
+def matrices(params, mach) -> Tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Linear model at fixed Mach: ``z' = A z + B u``, ``y = C z + D u``.
 
     States are the lagged angles z (doc/model.md), in the order of ``STATE_NAMES``,
@@ -434,7 +438,7 @@ _MOTION_INPUTS = {
 }
 
 
-def frequency_response(params, mach, k, motion='pitch'):
+def frequency_response(params, mach, k, motion='pitch') -> Tuple[np.ndarray, np.ndarray]:
     """Closed-form harmonic response ``H(i omega) = C (i omega I - A)^-1 B + D``.
 
     A is diagonal, so each state is one complex division. ``omega = k w``, w = 2V/c.
@@ -453,6 +457,17 @@ def frequency_response(params, mach, k, motion='pitch'):
     -------
     cn, cm : complex ndarrays, per radian of alpha amplitude (per unit q for 'q');
         phase is the angle of the complex number (negative: lag).
+
+    Examples
+    --------
+    At M = 0.5 the lift of a slow oscillation in alpha is the steady
+    ``2 pi / beta``; at k = 0.1 it is smaller and lags by 14 degrees:
+
+    >>> cn, cm = frequency_response(AirfoilParams(), 0.5, np.array([1e-6, 0.1]), 'alpha')
+    >>> np.abs(cn).round(4).tolist(), round(2 * math.pi / math.sqrt(1 - 0.5 ** 2), 4)
+    ([7.2552, 6.1824], 7.2552)
+    >>> np.degrees(np.angle(cn)).round(1).tolist()
+    [-0.0, -14.3]
     """
     if motion not in _MOTION_INPUTS:
         raise ModelInputError(
@@ -473,7 +488,8 @@ def frequency_response(params, mach, k, motion='pitch'):
     return y[..., 0], y[..., 1]
 
 
-def indicial_response(params, mach, s, input='alpha'):  # noqa: A002 (the API's name)
+def indicial_response(params, mach, s,
+                      input='alpha') -> Tuple[np.ndarray, np.ndarray]:  # noqa: A002 (API)
     """Closed-form unit-step response from rest at distances ``s`` [semichords].
 
     Each lag answers a unit step of its input as ``z_i = v_i (1 - exp(lam_i t))``
@@ -796,7 +812,8 @@ class Model:
                          math.sin, math.cos)
 
 
-def check_samples(params, t, alpha, q, mach):
+def check_samples(params, t, alpha, q,
+                  mach) -> Tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Check ``simulate``'s sample arrays; return (t, alpha, q, mach) as float arrays.
 
     alpha and q are broadcast to t's shape; mach stays a 0-d array when constant.
@@ -921,7 +938,8 @@ def _interval_slopes(t, v, rate, start, stop):
     return s0[start - low:stop - low], s1[start - low:stop - low]
 
 
-def lag_chunks(params, t, alpha, q, mach, initial, hold='linear', rates=(None, None)):
+def lag_chunks(params, t, alpha, q, mach, initial, hold='linear',
+               rates=(None, None)) -> Iterator[Tuple[slice, np.ndarray]]:
     """Yield ``(samples, z)``: the eight lags (8, n) at the slice ``samples`` of t.
 
     The inputs are ``simulate``'s, already checked (``check_samples``); ``rates``

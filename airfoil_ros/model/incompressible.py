@@ -10,6 +10,7 @@ frequency response approximates Theodorsen's C(k). Pure numpy/scipy.
 """
 
 import math
+from typing import Tuple, Union
 
 import numpy as np
 from scipy.special import hankel2
@@ -17,7 +18,7 @@ from scipy.special import hankel2
 JONES = (0.165, 0.0455, 0.335, 0.3)  # A1, b1, A2, b2
 
 
-def jones_matrices(velocity, chord):
+def jones_matrices(velocity, chord) -> Tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Companion-form state space of Jones's Wagner approximation (Eqs. 9-10).
 
     ``x' = A x + B alpha_34``, ``C_N = C x + D alpha_34`` with w = 2V/c:
@@ -51,14 +52,14 @@ def jones_matrices(velocity, chord):
     return a, b, c, d
 
 
-def jones_indicial(s):
+def jones_indicial(s) -> Union[float, np.ndarray]:
     """``2 pi phi(S)``: the indicial lift of Jones's approximation [per rad]."""
     a1, b1, a2, b2 = JONES
     s = np.asarray(s, dtype=float)
     return 2.0 * math.pi * (1.0 - a1 * np.exp(-b1 * s) - a2 * np.exp(-b2 * s))
 
 
-def theodorsen(k):
+def theodorsen(k) -> Union[complex, np.ndarray]:
     """Theodorsen's lift deficiency ``C(k) = H1(k) / (H1(k) + i H0(k))``, k > 0."""
     k = np.asarray(k, dtype=float)
     h1 = hankel2(1, k)

@@ -36,11 +36,18 @@ Checks: pitch about c/4 gives ``alpha = theta``, ``q = 2 i k alpha`` harmonicall
 ``q = 0`` (``'plunge'``); pitch about mid-chord adds ``-(1/4) c theta_dot / V`` to alpha.
 """
 
+from typing import Tuple, Union
+
+import numpy as np
+
 __all__ = ['joint_inputs']
+
+# A float or an array of them (every quantity here may be either).
+FloatOrArray = Union[float, np.ndarray]
 
 
 def joint_inputs(theta, theta_dot, h_dot, mach, chord, speed_of_sound,
-                 pitch_axis=0.25, alpha_offset=0.0):
+                 pitch_axis=0.25, alpha_offset=0.0) -> Tuple[FloatOrArray, FloatOrArray]:
     """Quarter-chord angle of attack and pitch rate of a pitching and plunging airfoil.
 
     Parameters

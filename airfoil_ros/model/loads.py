@@ -22,7 +22,9 @@ Nose-up turns the leading edge (+x) toward +z, a rotation about -y in a
 right-handed frame (y = z x x), hence the sign of torque.y.
 """
 
-from typing import NamedTuple
+from typing import NamedTuple, Union
+
+import numpy as np
 
 
 class SectionWrench(NamedTuple):
@@ -36,13 +38,13 @@ class SectionWrench(NamedTuple):
     torque_z: float
 
 
-def dynamic_pressure(density, mach, speed_of_sound):
+def dynamic_pressure(density, mach, speed_of_sound) -> Union[float, np.ndarray]:
     """Dynamic pressure 1/2 rho V^2 [Pa] with V = M a (rho [kg/m^3], a [m/s])."""
     speed = mach * speed_of_sound
     return 0.5 * density * speed * speed
 
 
-def section_wrench(cn, cc, cm, mach, speed_of_sound, density, chord, span):
+def section_wrench(cn, cc, cm, mach, speed_of_sound, density, chord, span) -> 'SectionWrench':
     """Dimensional normal force, chord force and quarter-chord moment on ``span``.
 
     Parameters
