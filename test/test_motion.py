@@ -151,52 +151,99 @@ def test_motion_node_changes_its_motion_at_run_time_and_refuses_bad_values():
         context.try_shutdown()
 
 
-def test_motion_node_samples_every_period_through_a_stall():
-    # Sim time jumps 5 periods at once: the samples of the missed instants follow,
-    # each stamped with its instant and holding the motion there.
-    import rclpy
-    from rclpy.executors import SingleThreadedExecutor
-    from rclpy.node import Node
-    from rclpy.parameter import Parameter
-    from rclpy.time import Time
-    from rosgraph_msgs.msg import Clock
-    from sensor_msgs.msg import JointState
-    from airfoil_ros.nodes.motion_node import MotionNode
-    origin = 1_000_000_000
-    context = rclpy.Context()
-    rclpy.init(context=context)
-    node = MotionNode(context=context, parameter_overrides=[
-        Parameter('use_sim_time', value=True), Parameter('output', value='stamped'),
-        Parameter('time_origin_ns', value=origin), Parameter('rate_hz', value=1000.0)])
-    probe = Node('motion_probe', context=context)
-    received = []
-    probe.create_subscription(JointState, 'inputs', received.append, 100)
-    clock = probe.create_publisher(Clock, '/clock', 10)
-    executor = SingleThreadedExecutor(context=context)
-    executor.add_node(node)
-    executor.add_node(probe)
-    node.start()
+class SimMotion:
+    """A MotionNode on sim time publishing stamped samples, and a probe driving /clock."""
 
-    def spin_until(condition):
+    def __init__(self, origin, **parameters):
+        import rclpy
+        from rclpy.executors import SingleThreadedExecutor
+        from rclpy.node import Node
+        from rclpy.parameter import Parameter
+        from rosgraph_msgs.msg import Clock
+        from sensor_msgs.msg import JointState
+        from airfoil_ros.nodes.motion_node import MotionNode
+        self.context = rclpy.Context()
+        rclpy.init(context=self.context)
+        overrides = dict(use_sim_time=True, output='stamped', time_origin_ns=origin,
+                         rate_hz=1000.0, **parameters)
+        self.node = MotionNode(context=self.context, parameter_overrides=[
+            Parameter(name, value=value) for name, value in overrides.items()])
+        self.probe = Node('motion_probe', context=self.context)
+        self.received = []
+        self.probe.create_subscription(JointState, 'inputs', self.received.append, 100)
+        self._clock = self.probe.create_publisher(Clock, '/clock', 10)
+        self._clock_type = Clock
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+        self.executor.add_node(self.probe)
+        self.node.start()
+        self.spin_until(lambda: self.node.count_subscribers('/clock')
+                        and self.probe.count_publishers('inputs'))
+
+    def spin_until(self, condition):
         end = time.monotonic() + 5.0
         while not condition():
             assert time.monotonic() < end, 'condition not met within 5 s'
-            executor.spin_once(timeout_sec=0.01)
+            self.executor.spin_once(timeout_sec=0.01)
+
+    def stamps(self):
+        return [m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec
+                for m in self.received]
+
+    def set_clock(self, now, sample=True):
+        """Publish /clock = ``now`` [ns]; wait for the sample stamped ``now`` (or 50 ms)."""
+        from rclpy.time import Time
+        self._clock.publish(self._clock_type(clock=Time(nanoseconds=now).to_msg()))
+        if sample:
+            self.spin_until(lambda: self.received and self.stamps()[-1] == now)
+        else:
+            end = time.monotonic() + 0.05
+            while time.monotonic() < end:
+                self.executor.spin_once(timeout_sec=0.01)
+
+    def close(self):
+        self.executor.shutdown()
+        self.node.destroy_node()
+        self.probe.destroy_node()
+        self.context.try_shutdown()
+
+
+def test_motion_node_samples_every_period_through_a_stall():
+    # Sim time jumps 5 periods at once: the samples of the missed instants follow,
+    # each stamped with its instant and holding the motion there.
+    origin = 1_000_000_000
+    rig = SimMotion(origin)
     try:
-        spin_until(lambda: node.count_subscribers('/clock') and probe.count_publishers('inputs'))
         for now in (origin, origin + 1_000_000, origin + 6_000_000, origin + 7_000_000):
-            clock.publish(Clock(clock=Time(nanoseconds=now).to_msg()))
-            spin_until(lambda: received and Time.from_msg(received[-1].header.stamp)
-                       .nanoseconds == now)
-        stamps = [Time.from_msg(m.header.stamp).nanoseconds for m in received]
+            rig.set_clock(now)
+        stamps = rig.stamps()
         assert stamps == [origin + i * 1_000_000 for i in range(8)]
-        assert node.caught_up == 4 and node.skipped == 0
-        motion = node.motion
-        for stamp, message in zip(stamps, received):
+        assert rig.node.caught_up == 4 and rig.node.skipped == 0
+        motion = rig.node.motion
+        for stamp, message in zip(stamps, rig.received):
             alpha, q, mach = (float(v) for v in motion((stamp - origin) * 1e-9))
             assert list(message.position) == pytest.approx([alpha, mach, q], abs=1e-15)
     finally:
-        executor.shutdown()
-        node.destroy_node()
-        probe.destroy_node()
-        context.try_shutdown()
+        rig.close()
+
+
+def test_defect17_02_motion_node_skips_a_jump_beyond_max_catch_up_and_follows_it_back():
+    # max_catch_up 10 ms: a /clock jump of 50 periods publishes the sample of its
+    # instant only (49 skipped, counted); /clock going back restarts the grid there
+    # (the ROS timer, reset by the jump, fires from the next period on).
+    ms = 1_000_000
+    origin = 1_000_000_000
+    rig = SimMotion(origin, max_catch_up=0.01)
+    try:
+        for now in (origin, origin + ms, origin + 51 * ms, origin + 52 * ms):
+            rig.set_clock(now)
+        rig.set_clock(origin + 20 * ms, sample=False)
+        for now in (origin + 21 * ms, origin + 22 * ms):
+            rig.set_clock(now)
+        assert rig.stamps()[:4] == [origin + k * ms for k in (0, 1, 51, 52)]
+        assert rig.stamps()[-2:] == [origin + 21 * ms, origin + 22 * ms]
+        assert all(origin + 20 * ms <= t <= origin + 21 * ms for t in rig.stamps()[4:-1])
+        assert rig.node.skipped == 49 and rig.node.caught_up == 0
+        assert rig.node._ticker.jump_count == 2
+    finally:
+        rig.close()
