@@ -9,7 +9,7 @@ from airfoil_ros.model import ModelInputError
 from airfoil_ros.model.airfoil_table import (
     AirfoilTable, Polar, separation_point, TableError, TableWarning,
 )
-from airfoil_ros.tools.stall_cases import naca0012_table
+from airfoil_ros.tools.validate.stall_cases import naca0012_table
 import numpy as np
 import pytest
 import yaml

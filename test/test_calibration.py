@@ -5,6 +5,7 @@
 from dataclasses import replace
 import math
 from pathlib import Path
+import re
 
 from airfoil_ros.model import calibration as cal
 from airfoil_ros.model.airfoil_table import AirfoilTable
@@ -193,3 +194,84 @@ def test_an_optimizer_that_does_not_converge_is_an_error():
     with pytest.raises(cal.NotConvergedError, match=r'least_squares did not converge in 2 '
                                                     r'evaluations'):
         cal.calibrate(frames, START, free=tuple(TRUE), sampling=FAST, max_evaluations=2)
+
+
+# --- airfoil-ros calibrate ------------------------------------------------------------------
+
+def write_mcalister(path, frame):
+    """Write a frame in the layout of data/mcalister1982 (the loader's inverse)."""
+    m = frame.motion
+    lines = [f'# synthetic frame {frame.name}',
+             f'# chord {frame.chord} m, speed of sound {frame.speed_of_sound} m/s, M = '
+             f'{frame.mach}, k = {m.k}, alpha = {m.mean_deg} + {m.amplitude_deg} sin(phase) deg',
+             'series,x,y']
+    for key, name in (('lift', 'cl_phase'), ('cm', 'cm_phase')):
+        x, y = frame.series[key]
+        lines += [f'{name},{float(a)!r},{float(b)!r}' for a, b in zip(x, y)]
+    path.write_text('\n'.join(lines) + '\n')
+
+
+def test_the_default_free_constants_of_the_command_are_the_modules():
+    from airfoil_ros.tools.calibrate import DEFAULT_FREE
+    assert DEFAULT_FREE == cal.DEFAULT_FREE
+
+
+def test_calibrate_command_writes_a_stall_table_that_loads_as_it_is(tmp_path, capsys):
+    from airfoil_ros.model.stall import load_stall_params
+    from airfoil_ros.tools.cli import main
+    truth = replace(START, t_p=2.6)
+    folder = tmp_path / 'frames'
+    folder.mkdir()
+    for frame in synthetic_frames(truth, conditions=CONDITIONS[:4]):
+        write_mcalister(folder / f'{frame.name}.csv', frame)
+    out = tmp_path / 'fitted.yaml'
+    table = ROOT / 'config' / 'airfoils' / 'naca0012.yaml'
+    rc = main(['calibrate', str(folder), '--table', str(table), '--free', 't_p', '--folds', '2',
+               '--cycles', '3', '--samples-per-cycle', '300', '--out', str(out)])
+    printed = capsys.readouterr().out
+    assert rc == 0, printed
+    assert 'fit on all frames: evaluation   1, cost' in printed
+    assert '| synthetic_0 | M 0.300, k 0.100, 12 +- 9.9 deg |' in printed
+    assert 'stall frames (4), held-out: C_L rms median' in printed
+    fitted = load_stall_params(str(out))                 # the node's stall_table loader
+    assert fitted.t_p == pytest.approx(2.6, rel=0.05)
+    assert fitted.table.to_dict()['polars'] == NACA.to_dict()['polars']
+    text = out.read_text()
+    assert text.startswith('# calibrate: stall constants fitted ')
+    assert f'airfoil-ros calibrate {folder} --table {table} --free t_p --folds 2' in text
+    # calibrating the written file again replaces the earlier block instead of adding one
+    again = tmp_path / 'again.yaml'
+    assert main(['calibrate', str(folder), '--table', str(out), '--free', 't_p', '--folds', '0',
+                 '--cycles', '3', '--samples-per-cycle', '300', '--out', str(again)]) == 0
+    assert again.read_text().count('stall_constants:') == 1
+    assert load_stall_params(str(again)).t_p == pytest.approx(fitted.t_p, rel=1e-3)
+
+
+@pytest.mark.parametrize('arguments, message', [
+    (['{missing}'], r'no such frame file or folder'),
+    (['{frame}', '--free', 't_q'], r"free: unknown constant 't_q'"),
+    (['{frame}', '--bounds', 't_p=2:5', '--free', 't_p'],
+     r't_p = 1\.7 \(the start\) lies outside its bounds \[2, 5\]'),
+    (['{frame}', '--free', 't_p', '--max-evaluations', '1'], r'did not converge in 1 '),
+    (['{frame}', '--folds', '3'], r'--folds 3: more folds than the 1 frames'),
+    (['{bad}'], r'bad\.csv: no cm_phase series'),
+], ids=('missing-file', 'unknown-constant', 'bound-excludes-start', 'no-convergence',
+        'too-many-folds', 'missing-series'))
+def test_calibrate_command_bad_input_is_one_line_rc_2_nothing_written(tmp_path, capsys,
+                                                                      arguments, message):
+    from airfoil_ros.tools.cli import main
+    frame, bad = tmp_path / 'frame.csv', tmp_path / 'bad.csv'
+    truth = replace(START, **TRUE)
+    write_mcalister(frame, synthetic_frames(truth, conditions=CONDITIONS[:1])[0])
+    bad.write_text(mcalister_text(cm=False))
+    out, plot = tmp_path / 'out.yaml', tmp_path / 'loops.png'
+    words = [a.format(missing=tmp_path / 'missing.csv', frame=frame, bad=bad)
+             for a in arguments]
+    folds = [] if '--folds' in words else ['--folds', '0']
+    rc = main(['calibrate', *words, *folds, '--cycles', '2', '--samples-per-cycle', '100',
+               '--out', str(out), '--plot', str(plot)])
+    error = capsys.readouterr().err.strip().splitlines()
+    assert rc == 2
+    assert len(error) == 1 and error[0].startswith('airfoil-ros calibrate: '), error
+    assert re.search(message, error[0]), error[0]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ['bad.csv', 'frame.csv']

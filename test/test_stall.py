@@ -15,7 +15,7 @@ from airfoil_ros.model.stall import (
     _ARRAY_OPS, _FLOAT_OPS, _moment_factor, _time_factors, CONSTANT_NAMES, load_stall_params,
     simulate_stall, StallModel, StallParams, T_M_REATTACHING_FACTOR,
 )
-from airfoil_ros.tools import stall_cases
+from airfoil_ros.tools.validate import stall_cases
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp

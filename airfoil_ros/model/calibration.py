@@ -414,7 +414,8 @@ class Calibration:
         return {name: getattr(self.stall, name) for name in self.free}
 
 
-def _check_free(free, bounds, start):
+def check_free(free, bounds, start):
+    """Return (free names, {name: (low, high)}); raise CalibrationError naming the constant."""
     free = tuple(free)
     if not free:
         raise CalibrationError('free: name at least one constant')
@@ -505,7 +506,7 @@ def calibrate(frames, stall, free=DEFAULT_FREE, bounds=None, weights=None,
     """
     from scipy.optimize import least_squares
     frames = _check_frames(frames, stall.table)
-    free, chosen = _check_free(free, bounds, stall)
+    free, chosen = check_free(free, bounds, stall)
     weights = _check_weights(weights)
     if not (isinstance(max_evaluations, int) and max_evaluations >= 1):
         raise CalibrationError(f'max_evaluations = {max_evaluations!r} must be an int >= 1')

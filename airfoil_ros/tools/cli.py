@@ -10,6 +10,8 @@ light commands start without rclpy or matplotlib).
 import argparse
 import importlib
 import math
+import os
+import signal
 import sys
 import warnings
 
@@ -74,8 +76,9 @@ def build_parser():
     sub.add_argument('--plot', help='write the V-g / V-omega plot to this PNG')
     sub.set_defaults(run='airfoil_ros.tools.flutter:command')
 
-    sub = commands.add_parser('replay', help='re-run the model on a bag and compare')
-    sub.add_argument('bag', help='an .mcap file or a bag folder written by airloads_node')
+    sub = commands.add_parser('replay', help='re-run the model on bags and compare')
+    sub.add_argument('bag', nargs='+', help='.mcap files or bag folders written by '
+                     'airloads_node (each replayed in turn; exit code: the worst)')
     sub.add_argument('--tolerance', type=float, default=1e-9,
                      help='largest accepted |replayed - recorded| (exit 1 above)')
     sub.add_argument('--plot', help='plot recorded and replayed loads to this PNG')
@@ -84,7 +87,7 @@ def build_parser():
     sub.set_defaults(run='airfoil_ros.tools.bags:replay')
 
     sub = commands.add_parser('info', help="a bag's topics, counts, duration, parameters")
-    sub.add_argument('bag')
+    sub.add_argument('bag', nargs='+', help='.mcap files or bag folders')
     sub.set_defaults(run='airfoil_ros.tools.bags:info')
 
     sub = commands.add_parser('play', help="publish a bag's input topics in real time")
@@ -110,6 +113,9 @@ def build_parser():
                      help='also compare both models with the NASA oscillating-airfoil frames '
                           '(McAlister 1982): loops, rms table, issue 9 targets')
     sub.set_defaults(run='airfoil_ros.tools.validate.command:validate')
+
+    from airfoil_ros.tools.calibrate import add_parser as add_calibrate_parser
+    add_calibrate_parser(commands)
 
     sub = commands.add_parser('bench', help='model speed and memory figures')
     sub.add_argument('--repeats', type=_positive(int), default=5, help='runs per figure')
@@ -158,7 +164,8 @@ def main(argv=None):
     """Entry point of ``airfoil-ros``: one line and exit code 2 for every error.
 
     Bad input (ValueError: BagError, ModelInputError, ParameterError, ...) and
-    OSError are stated in one line; any other exception too, named as an
+    OSError are stated in one line (a closed stdout, ``| head``, ends quietly with
+    141); any other exception too, named as an
     internal error, never as a traceback. What a bag reader could not read
     (``BagReadWarning``) is printed once per note, as it is found.
     """
@@ -178,9 +185,16 @@ def main(argv=None):
         warnings.simplefilter('always', UserWarning)
         warnings.showwarning = show_note
         try:
-            return _command(args.run)(args)
+            status = _command(args.run)(args)
+            sys.stdout.flush()              # a reader gone (`| head`) shows here, not at exit
+            return status
         except KeyboardInterrupt:
             return 130
+        except BrokenPipeError:
+            # The reader of stdout went away (`airfoil-ros info bag | head`): stop quietly,
+            # as cat and ls do, with the exit status of a process ended by SIGPIPE.
+            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+            return 128 + signal.SIGPIPE
         except (ValueError, OSError) as error:
             print(f'{prefix}: {error}', file=sys.stderr)
         except Exception as error:  # noqa: B902 (one line, never a traceback)
