@@ -754,14 +754,6 @@ class Model:
     def state(self, value):
         self.lags.state = value
 
-    def _check_inputs(self, alpha, q, mach):
-        # Kept for stall.py until it steps AttachedLags itself (lags_ready).
-        self.lags.check(alpha, q, mach)
-
-    def _advance(self, alpha, q, mach, periods):
-        # Kept for stall.py until it steps AttachedLags itself (lags_ready).
-        return self.lags.advance(alpha, q, mach, periods)
-
     def _outputs_at(self, mach):
         if mach != self._output_key:
             self._output_coefficients = (self.params.lift_slope(mach),
@@ -994,10 +986,3 @@ def lag_chunks(params, t, alpha, q, mach, initial, hold='linear',
                                z_last).T
         z_last = z[:, -1]
         yield slice(start + 1, stop + 1), z
-
-
-# The old private names stall.py imports, until it imports the public ones (lags_ready).
-_check_initial, _check_samples = check_initial, check_samples
-_hold_weights, _hold_weights_array = hold_weights, hold_weights_array
-_lfilter_lags, _linear_recurrence = filter_lag, linear_recurrence
-_noncirculatory = noncirculatory
