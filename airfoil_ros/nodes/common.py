@@ -127,3 +127,27 @@ def run_node(program, make, spin, args=None):
         for number in (signal.SIGINT, signal.SIGTERM):
             signal.signal(number, signal.SIG_IGN)
     return 0
+
+
+def summary_line(summary):
+    """``run summary: key value, ...`` of a node's whole-run figures (floats rounded)."""
+    return 'run summary: ' + ', '.join(
+        f'{key} {value:.0f}' if isinstance(value, float) else f'{key} {value}'
+        for key, value in summary.items())
+
+
+def say_at_shutdown(node, text, limited_log=None):
+    """Log ``text`` (INFO) as a node shuts down, and first what ``limited_log`` holds back.
+
+    After SIGINT/SIGTERM the context is shut down and /rosout gone: the lines go to
+    stderr in the logger's format instead.
+    """
+    if node.context.ok():
+        if limited_log is not None:
+            limited_log.flush()
+        node.get_logger().info(text)
+        return
+    if limited_log is not None:
+        limited_log.flush(lambda level, line: print(
+            f'[{level.upper()}] [{node.get_name()}]: {line}', file=sys.stderr))
+    print(f'[INFO] [{node.get_name()}]: {text}', file=sys.stderr)

@@ -37,7 +37,7 @@ from airfoil_ros.interface import (
 )
 from airfoil_ros.motion import build_motion, joint_motion, MOTIONS
 from airfoil_ros.nodes import parameter_spec
-from airfoil_ros.nodes.common import build_qos, run_node, spin_until_stopped
+from airfoil_ros.nodes.common import build_qos, run_node, say_at_shutdown, spin_until_stopped
 from airfoil_ros.nodes.parameter_spec import ParameterSpec, ParameterTable
 from airfoil_ros.nodes.parameters import MAX_CATCH_UP
 from airfoil_ros.nodes.ticker import Ticker
@@ -185,10 +185,7 @@ class MotionNode(Node):
         self._ticker.stop()
         text = (f'samples published late after a missed period: {self.caught_up}, skipped '
                 f'after a stall beyond {self.config.max_catch_up:g} s: {self.skipped}')
-        if self.context.ok():
-            self.get_logger().info(text)
-        else:                              # after SIGINT/SIGTERM /rosout is gone
-            print(f'[INFO] [{self.get_name()}]: {text}', file=sys.stderr)
+        say_at_shutdown(self, text)
         return super().destroy_node()
 
     def _apply_parameters(self, config):

@@ -23,7 +23,9 @@ from airfoil_ros.interface import (
     SECTION_JOINTS, SECTION_LOAD_FIELDS, SERVICE_QUEUE, set_stamp, stamp_ns,
 )
 from airfoil_ros.model.aeroelastic import structure_step
-from airfoil_ros.nodes.common import build_qos, run_node, spin_until_stopped
+from airfoil_ros.nodes.common import (
+    build_qos, run_node, say_at_shutdown, spin_until_stopped, summary_line,
+)
 from airfoil_ros.nodes.parameter_spec import ParameterTable
 from airfoil_ros.nodes.rate_limited_log import RateLimitedLog
 from airfoil_ros.nodes.section_parameters import section_config, SECTION_PARAMETERS
@@ -227,13 +229,7 @@ class SectionNode(Node):
     def destroy_node(self):
         """Stop ticking, report the whole-run timing, then destroy the node."""
         self._ticker.stop()
-        text = 'run summary: ' + ', '.join(
-            f'{key} {value:.0f}' if isinstance(value, float) else f'{key} {value}'
-            for key, value in self.timing_summary().items())
-        if self.context.ok():
-            self.get_logger().info(text)
-        else:
-            print(f'[INFO] [{self.get_name()}]: {text}', file=sys.stderr)
+        say_at_shutdown(self, summary_line(self.timing_summary()), self.limited_log)
         return super().destroy_node()
 
 
