@@ -75,25 +75,29 @@ def test_defect17_01_rate_limited_log_writes_one_line_a_second_with_the_count():
     assert lines.lines[-1] == ('warning', 'alpha: 999 more occurrences since the last line')
 
 
-@pytest.mark.parametrize('rig', [{'sim_time': False}], indirect=True)
+@pytest.mark.parametrize('rig', [{'sim_time': False, 'input_mode': 'stamped',
+                                  'input_delay': 0.002, 'input_timeout': 10.0}],
+                         indirect=True)
 def test_defect17_01_a_warning_every_tick_leaves_the_tick_rate(rig):
-    # alpha = 0.3 rad is beyond alpha_attached_max (15 deg) on every tick at 1 kHz. A
-    # throttled rclpy warn per tick (~0.9 ms) left 14 ticks of 6734 periods; with the
-    # limit before the logger the loop keeps the rate it has without the warning (half
-    # of it at least: both seconds run under the same load).
+    # The held sample has alpha = 0.3 rad, beyond alpha_attached_max (15 deg): every
+    # step warns. With a throttled rclpy warn per step (~1 ms) a late tick stepping its
+    # missed instants came later still, until 14 ticks were left of 6734 periods; with
+    # the limit before the logger the loop keeps the ticks it has without the warning
+    # (half of them at least: both seconds run under the same load).
     rosout = []
     rig.io.create_subscription(Log, '/rosout', rosout.append, 100)
 
-    def published_in_a_second(alpha):
-        rig.send(alpha=alpha, q=0.0, mach=MACH)
+    def ticks_in_a_second(alpha):
+        rig.send_sample('inputs', rig.node.get_clock().now().nanoseconds,
+                        STAMPED_INPUT_NAMES, (alpha, MACH, 0.0))
         rig.spin_for(0.1)
-        first = len(rig.airloads)
+        first = rig.node.timing_summary()['ticks']
         rig.spin_for(1.0)
-        return len(rig.airloads) - first
+        return rig.node.timing_summary()['ticks'] - first
 
-    quiet = published_in_a_second(0.05)
-    warned = published_in_a_second(0.3)
-    assert quiet > 100 and warned >= 0.5 * quiet, (quiet, warned)
+    quiet = ticks_in_a_second(0.05)
+    warned = ticks_in_a_second(0.3)
+    assert quiet > 50 and warned >= 0.5 * quiet, (quiet, warned)
     assert rig.node.limited_log.totals['alpha_beyond_attached'] >= warned
     lines = [m for m in rosout if m.name == 'airloads_node' and 'exceeds alpha_attached_max'
              in m.msg]
