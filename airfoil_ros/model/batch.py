@@ -100,6 +100,10 @@ def section_params(params: Union[AirfoilParams, Sequence[AirfoilParams]],
     return params
 
 
+# The lags that enter the outputs as (input - lag): the impulsive ones (attached.py).
+_IMPULSIVE = [2, 3, 4, 5, 7]
+
+
 def _drives(alpha, q):
     """(8, N): the driving input of each lag (attached.py's map; alpha_34 = alpha + q/2)."""
     alpha_34 = alpha + 0.5 * q
@@ -107,8 +111,8 @@ def _drives(alpha, q):
 
 
 def _as_sections(name, value, n):
-    """Return a float or (N,) array as a new float (N,) array; ModelInputError otherwise."""
-    array = np.array(value, dtype=float)
+    """Return a float or (N,) array as a float (N,) array; ModelInputError otherwise."""
+    array = np.asarray(value, dtype=float)
     if array.ndim == 0:
         return np.full(n, float(array))
     if array.shape != (n,):
@@ -225,8 +229,8 @@ class BatchModel:
             raise ModelInputError('state z is not finite')
         alpha, q, mach = self._checked(value.alpha, value.q, value.mach)
         self._z = z.T.copy()
-        self._alpha, self._q, self._mach = alpha, q, mach
         self._drive = _drives(alpha, q)
+        self._alpha, self._q, self._mach = self._drive[2], self._drive[3], mach
 
     def _checked(self, alpha, q, mach):
         n = self.count
@@ -238,7 +242,7 @@ class BatchModel:
         return alpha, q, self._checked_mach(mach)
 
     def _checked_mach(self, mach):
-        mach = _as_sections('mach', mach, self.count)
+        mach = np.array(_as_sections('mach', mach, self.count))      # our own copy
         bad = ~((mach >= self._mach_low) & (mach <= self._mach_high) & (mach < 1.0))
         if bad.any():
             index = int(np.argmax(bad))
@@ -266,11 +270,11 @@ class BatchModel:
         return self._weights
 
     def _output_coefficients(self, mach):
-        """(G, C_N_alpha) at the sections' Mach; G is (3, 8, N), cached while Mach holds.
+        """(G, C_N_alpha) at the sections' Mach; G is (3, 16, N), cached while Mach holds.
 
-        The output equations (``attached.lag_loads``) are linear in
-        ``w = (z1, z2, v3 - z3, v4 - z4, v5 - z5, v6 - z6, z7, v8 - z8)`` (v the
-        driving inputs): ``(C_N, C_M, alpha_E) = sum_i G[:, i] w_i`` is one
+        The output equations (``attached.lag_loads``) are linear in the lags z
+        and their driving inputs v (they hold ``v_i - z_i`` for the impulsive
+        states): ``(C_N, C_M, alpha_E) = sum_i G[:, i] (z, v)_i``, one
         product-sum instead of a dozen operations on (N,) arrays.
         """
         if mach is self._output_mach:
@@ -288,16 +292,18 @@ class BatchModel:
             cm_row = ((0.25 - x_ac) * cna * p.a1, (0.25 - x_ac) * cna * p.a2, zero, zero,
                       -p.a3 * inv_m, -p.a4 * inv_m, -cna / 16.0, -7.0 / 12.0 * inv_m)
             alpha_e_row = (p.a1, p.a2, zero, zero, zero, zero, zero, zero)
-            self._outputs = (np.array([cn_row, cm_row, alpha_e_row]), cna)
+            of_lag_state = np.array([cn_row, cm_row, alpha_e_row])           # (3, 8, N)
+            # the rows in (v_i - z_i): the lag with -G, its input with +G
+            of_input = np.zeros_like(of_lag_state)
+            of_input[:, _IMPULSIVE] = of_lag_state[:, _IMPULSIVE]
+            of_lag_state[:, _IMPULSIVE] *= -1.0
+            self._outputs = (np.concatenate((of_lag_state, of_input), axis=1), cna)
             self._output_key = key
         return self._outputs
 
     def _loads(self, z, drive, alpha, mach):
         gains, cn_alpha = self._output_coefficients(mach)
-        w = drive - z
-        w[0:2] = z[0:2]
-        w[6] = z[6]
-        cn, cm, alpha_e = np.einsum('kin,in->kn', gains, w)
+        cn, cm, alpha_e = np.einsum('kin,in->kn', gains, np.concatenate((z, drive)))
         cc = cn_alpha * alpha_e * alpha_e
         return Airloads(cn, cm, cc, cn * np.sin(alpha) - cc * np.cos(alpha))
 
@@ -359,8 +365,9 @@ class BatchModel:
                 e, p, w = weights
                 z = e * self._z + p * self._drive + w * drive
         self._z, self._drive = z, drive
-        self._alpha, self._q, self._mach = alpha, q, mach
-        return self._loads(z, drive, alpha, mach)
+        # the drive rows 2 and 3 are our copies of alpha and q (the caller may reuse its)
+        self._alpha, self._q, self._mach = drive[2], drive[3], mach
+        return self._loads(z, drive, drive[2], mach)
 
     def _checked_rates(self, start_rates, end_rates):
         """None (first-order hold) or the rates as ((alpha_dot, q_dot), (alpha_dot, q_dot))."""
