@@ -597,6 +597,7 @@ class LatencyBudget:
         self.delay_ns = delay_ns
         self.total, self.window = histogram(), histogram()
         self.late_total = self.late_window = 0
+        self.last_figures = {}
 
     def add(self, latency_ns):
         """Count one sample's latency [ns]."""
@@ -607,7 +608,10 @@ class LatencyBudget:
             self.late_window += 1
 
     def figures(self):
-        """Window and since-start percentiles [ms] and late shares [%]; starts a new window."""
+        """Window and since-start percentiles [ms] and late shares [%]; starts a new window.
+
+        Also kept as ``last_figures``, the window's WARN text (or None) as ``warning``.
+        """
         values = {}
         for suffix, histogram, late in (('', self.window, self.late_window),
                                         ('_total', self.total, self.late_total)):
@@ -619,6 +623,7 @@ class LatencyBudget:
         self.warning = self._warning(self.window, self.late_window)
         self.window.clear()
         self.late_window = 0
+        self.last_figures = values
         return values
 
     warning = None      # the last window's WARN text, or None

@@ -97,6 +97,7 @@ class Stepper:
         self.last_rates = None      # (alpha_dot, q_dot) at the last instant, or None
         self.last_step_error = None
         self.extrapolation_max_ns = 0
+        self.last_beyond_ns = 0     # the last step's distance past the newest sample
         self.counts = dict.fromkeys((
             'extrapolated', 'extrapolated_held', 'corrections', 'corrected_instants',
             'corrections_abandoned', 'inputs_clipped', 'step_errors', 'states_restored'), 0)
@@ -233,6 +234,7 @@ class Stepper:
             counts['states_restored'] += 1
             return None
         self.last_instant, self.last_rates = instant, rates
+        self.last_beyond_ns = beyond
         counts['inputs_clipped'] += clipped
         if provisional:
             counts['extrapolated'] += 1

@@ -37,12 +37,14 @@
     alpha_offset: 0.0
     # joint_states: fixed Mach number [-]; 0 = take the 'mach' topic
     mach: 0.0
-    # stamped, joint_states: a tick at t evaluates the inputs at t - input_delay by interpolation and stamps the loads so [s]
-    input_delay: 0.0
-    # stamped, joint_states: when no sample reaches t - input_delay, hold the newest and step on time, or wait for the samples and step (and publish) that instant late, for at most input_timeout
-    underrun_policy: 'hold'
-    # stamped (q topic), joint_states (with velocities): between two samples linear in each value, or cubic Hermite in alpha (theta, h) with the rates the samples carry, O(dt^4) instead of O(dt^2) for a sender slower than the node
-    interpolation: 'linear'
+    # stamped, joint_states: a tick at t evaluates the inputs at t - input_delay by interpolation and stamps the loads so [s] (diagnostics report the delay that would cover 99.9 % of the samples)
+    input_delay: 0.002
+    # stamped, joint_states: when no sample reaches t - input_delay, extrapolate (on time, up to extrapolation_limit past the newest sample; re-stepped with the true inputs when they arrive), hold the newest and step on time, or wait for the samples and step (and publish) that instant late, for at most input_timeout
+    underrun_policy: 'extrapolate'
+    # stamped, joint_states with underrun_policy extrapolate: how far past the newest sample the inputs are extrapolated; beyond, they are held (counted) [s]
+    extrapolation_limit: 0.01
+    # stamped (q topic), joint_states (with velocities): between two samples cubic Hermite in alpha (theta, h) with the rates the samples carry, O(dt^4), and the model steps with a cubic hold; or linear in each value, O(dt^2) (samples without rates are always linear)
+    interpolation: 'hermite'
     # stamped, joint_states: a sample stamped further than this in the future is rejected (clocks out of sync) [s]
     clock_tolerance: 0.05
     # an input older than this is stale [s]
@@ -61,6 +63,8 @@
     executor: 'events'
     # tick thread wakes this early and spins to the deadline [us]
     wake_early_us: 100
+    # a tick later than this (a stall, a /clock jump forward) is not caught up period by period: the model steps one period from its state, the skipped instants are counted and reported (ERROR); a /clock going back restarts the tick grid there, likewise [s]
+    max_catch_up: 1.0
     # SCHED_FIFO priority of the tick thread, 0 = off (falls back with a warning where the OS refuses)
     realtime_priority: 0
     # period of /diagnostics [s]
@@ -71,9 +75,9 @@
     log_queue: 20000
     # finish an MCAP chunk at least this often: the most data a crash can lose [s]
     log_flush_period: 1.0
-    # measured lift-curve slopes [mach, slope, mach, slope, ...] [-, 1/rad], interpolated in Mach; empty = use cn_alpha
+    # measured lift-curve slopes [mach, slope, mach, slope, ...] [-, 1/rad], interpolated in Mach; each slope in (0, 100] as cn_alpha; empty = use cn_alpha
     cn_alpha_table: []
-    # measured aerodynamic centres [mach, x_ac, ...] [-]; empty = use x_ac
+    # measured aerodynamic centres [mach, x_ac, ...] [-], each in [0, 1] as x_ac; empty = use x_ac
     x_ac_table: []
     # QoS of the input subscriptions: best_effort accepts reliable and best-effort publishers
     input_reliability: 'best_effort'

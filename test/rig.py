@@ -107,7 +107,8 @@ class Rig:
         if not expect_output:
             self.spin_for(0.05)
             return None
-        stamp = target - self.node.config.inputs.delay_ns
+        inputs = self.node.config.inputs
+        stamp = target - (inputs.delay_ns if inputs.stamped else 0)
         self.spin_until(lambda: len(self.airloads) > count and stamp_ns(self.airloads[-1])
                         == stamp)
         return dict(zip(AIRLOADS_FIELDS, self.airloads[-1].position))

@@ -268,8 +268,8 @@ def run_stamped(rig, stamps, messages, topic, ticks):
     return outputs, refused, duplicates + len(refused)
 
 
-@pytest.mark.parametrize('rig', [{'input_mode': 'stamped', 'input_delay': 3e-3}],
-                         indirect=True)
+@pytest.mark.parametrize('rig', [{'input_mode': 'stamped', 'input_delay': 3e-3,
+                                  'interpolation': 'linear'}], indirect=True)
 def test_stamped_inputs_give_the_offline_solution_of_the_samples(rig):
     stamps = START_NS + 300_000 + np.arange(150) * 1_000_000          # 1 kHz, offset
     t = (stamps - START_NS) * 1e-9
@@ -298,8 +298,8 @@ def test_stamped_inputs_give_the_offline_solution_of_the_samples(rig):
 
 
 @pytest.mark.parametrize('rig', [{'input_mode': 'joint_states', 'input_delay': 3e-3,
-                                  'plunge_joint': 'plunge', 'pitch_axis': 0.5}],
-                         indirect=True)
+                                  'plunge_joint': 'plunge', 'pitch_axis': 0.5,
+                                  'interpolation': 'linear'}], indirect=True)
 @pytest.mark.parametrize('velocities', (True, False), ids=('velocity', 'no-velocity'))
 def test_joint_states_give_the_offline_solution_of_the_kinematics(rig, velocities):
     stamps = START_NS + 600_000 + np.arange(150) * 2_000_000 // 2      # 1 kHz
@@ -369,9 +369,9 @@ def run_outage(rig):
 
 
 @pytest.mark.parametrize('rig', [
-    {'input_mode': 'stamped', 'input_delay': 3e-3, 'underrun_policy': 'hold'},
-    {'input_mode': 'stamped', 'input_delay': 3e-3, 'underrun_policy': 'wait'},
-], indirect=True, ids=('hold', 'wait'))
+    {'input_mode': 'stamped', 'input_delay': 3e-3, 'underrun_policy': policy,
+     'interpolation': 'linear'} for policy in ('hold', 'wait', 'extrapolate')
+], indirect=True, ids=('hold', 'wait', 'extrapolate'))
 def test_every_instant_is_stepped_once_through_outages_and_late_ticks(rig):
     stamps, samples, published = run_outage(rig)
     aligned = rig.node._inputs.aligned
@@ -385,22 +385,37 @@ def test_every_instant_is_stepped_once_through_outages_and_late_ticks(rig):
     uncovered = instants >= OUTAGE_NS[0] - 1_000_000 + 300_000    # newest sample before them
     assert aligned.underruns == np.count_nonzero(uncovered & (instants < OUTAGE_NS[1]
                                                               - DELAY_NS)) > 10
+    expected = simulate(AirfoilParams(), instants * 1e-9, *values[:, :3].T)
     if aligned.underrun_policy == 'wait':      # every instant with its own samples, some late
         np.testing.assert_allclose(values[:, :3], interpolated, rtol=0, atol=1e-12)
         assert aligned.waited == aligned.underruns
         assert aligned.wait_max_ns >= 10_000_000
+    elif aligned.underrun_policy == 'extrapolate':   # on time; corrected once samples came
+        extrapolated = uncovered & (instants < OUTAGE_NS[1] - DELAY_NS)
+        np.testing.assert_allclose(values[~extrapolated, :3], interpolated[~extrapolated],
+                                   rtol=0, atol=1e-12)
+        counts = rig.node.stepper.counts
+        assert counts['extrapolated'] == np.count_nonzero(extrapolated)
+        assert counts['corrections'] >= 1 and counts['corrected_instants'] == np.count_nonzero(
+            extrapolated)
+        # After the correction the state is that of the true inputs at every instant:
+        # the loads from then on are the solution of the interpolated samples.
+        expected = simulate(AirfoilParams(), instants * 1e-9, *interpolated.T)
+        after = instants >= OUTAGE_NS[1] - DELAY_NS
+        for column, load in enumerate(expected, 3):
+            np.testing.assert_allclose(values[after, column], load[after], rtol=0, atol=1e-9)
+        return
     else:                        # held: the newest sample before the outage
         held = uncovered & (instants < OUTAGE_NS[1] - DELAY_NS)
         np.testing.assert_array_equal(values[held, 0], samples[39, 0])
         np.testing.assert_allclose(values[~held, :3], interpolated[~held], rtol=0, atol=1e-12)
     # The loads are the solution of the stepped inputs at the stepped instants.
-    expected = simulate(AirfoilParams(), instants * 1e-9, *values[:, :3].T)
     for column, load in enumerate(expected, 3):
         np.testing.assert_allclose(values[:, column], load, rtol=0, atol=1e-9)
 
 
-@pytest.mark.parametrize('rig', [{'input_mode': 'stamped', 'input_delay': 3e-3}],
-                         indirect=True)
+@pytest.mark.parametrize('rig', [{'input_mode': 'stamped', 'input_delay': 3e-3,
+                                  'underrun_policy': 'hold'}], indirect=True)
 def test_late_samples_are_underruns_and_future_stamps_are_refused(rig):
     names = ['alpha', 'mach', 'q']
     rig.set_clock(START_NS)

@@ -29,8 +29,7 @@ from airfoil_ros.inputs import InputConfig
 from airfoil_ros.model import AirfoilParams, simulate
 from airfoil_ros.model.loads import section_wrench
 from airfoil_ros.model.stall import simulate_stall, StallParams
-from airfoil_ros.nodes.input_subscriptions import input_config
-from airfoil_ros.nodes.parameters import defaults
+from airfoil_ros.nodes.parameters import defaults, input_config
 from airfoil_ros.stepping import RunConfig, Stepper
 import numpy as np
 

@@ -2,18 +2,19 @@
 # SPDX-License-Identifier: Apache-2.0
 """ROS 2 node streaming the unsteady airloads of a 2-D airfoil at a fixed rate.
 
-Thin glue around ``airfoil_ros.model.Model`` (or, with ``stall_table``,
-``model.stall.StallModel``, built by ``build_model``): each tick reads the latest valid
-inputs, advances the model by exactly the elapsed periods, publishes, and hands
-the tick to the MCAP logger. Topics (``std_msgs/Float64``, SI units): in
+Thin glue around ``airfoil_ros.stepping.Stepper`` (the tick ``replay`` runs too:
+the model, or with ``stall_table`` the stall model, the stamped inputs' alignment,
+extrapolation and corrections): each tick hands the Stepper its configuration
+change, reset and latest inputs, publishes the steps it returns, and hands them
+to the MCAP logger. Topics (``std_msgs/Float64``, SI units): in
 ``alpha`` [rad], ``q`` [-], ``mach`` [-]; out ``cn``, ``cm``, ``cc``, ``cd``, the
 combined ``airloads`` (``sensor_msgs/JointState``, see ``record.AIRLOADS_FIELDS``)
 and, with ``density`` and ``span`` set, ``wrench`` (``geometry_msgs/WrenchStamped``,
 see ``model.loads``).
 """
 
-import math
 import sys
+import threading
 import time
 
 from airfoil_ros.bag.record import airloads_message, log_topics, run_metadata, wrench_message
@@ -22,9 +23,7 @@ from airfoil_ros.interface import (
     AIRLOADS_FIELDS, AIRLOADS_TOPIC, CLOCK_JUMPS_KEY, INSTANTS_SKIPPED_KEY, LOAD_TOPICS,
     RESET_SERVICE, SERVICE_QUEUE, set_stamp, STALL_FIELDS, TICK_SOURCE_KEY, WRENCH_TOPIC,
 )
-from airfoil_ros.model import ModelInputError
 from airfoil_ros.model.loads import section_wrench
-from airfoil_ros.model.stall import build_model
 from airfoil_ros.nodes.common import build_executor, build_qos, run_node, spin_until_stopped
 from airfoil_ros.nodes.diagnostics import NodeDiagnostics
 from airfoil_ros.nodes.input_subscriptions import InputSubscriptions
@@ -32,6 +31,7 @@ from airfoil_ros.nodes.parameter_spec import ParameterTable
 from airfoil_ros.nodes.parameters import node_config, PARAMETERS
 from airfoil_ros.nodes.rate_limited_log import RateLimitedLog
 from airfoil_ros.nodes.ticker import Ticker
+from airfoil_ros.stepping import Stepper
 from airfoil_ros.timing import Histogram
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import WrenchStamped
@@ -53,12 +53,13 @@ class AirloadsNode(Node):
         self.parameters = ParameterTable(self, PARAMETERS, node_config)
         self.config = self.parameters.config
         self.parameters.on_change(self._apply_parameters)
-        self._model = build_model(self.config.airfoil, 1.0 / self.config.rate_hz,
-                                  self.config.initial, self.config.stall)
+        # The tick itself (model, input alignment, corrections): the code replay runs.
+        self.stepper = Stepper(self.config.run, lock=threading.Lock())
         stall = self.config.stall is not None   # stall_table is fixed at start-up
         self._fields = AIRLOADS_FIELDS + (STALL_FIELDS if stall else ())
         self._pending_config = None
         self._reset_requested = False
+        self._jumped = False
         self._counts = {'ticks': 0, 'missed': 0, 'late_events': 0, 'published': 0,
                         'alpha_beyond_attached': 0, 'step_errors': 0, 'states_restored': 0}
         self.last_step_error = None
@@ -78,6 +79,11 @@ class AirloadsNode(Node):
             on_jump=self._on_clock_jump)
         # The ticks' clock, on which input receive times are taken.
         self.tick_clock_ns = self._ticker.clock_ns
+
+    @property
+    def _model(self):
+        """Return the model the Stepper steps (Model or StallModel)."""
+        return self.stepper.model
 
     # --- set-up -----------------------------------------------------------------------
 
@@ -139,7 +145,8 @@ class AirloadsNode(Node):
         """Record what a replay needs: model parameters, rate, initial condition."""
         self._log.put_metadata('airfoil_ros', run_metadata(
             self.config.airfoil, self.config.rate_hz, self.config.initial,
-            self.config.q_source, self.parameters.values(), tick_ns or 0, self.config.stall))
+            self.config.q_source, self.parameters.values(), tick_ns or 0, self.config.stall,
+            self.config.inputs))
 
     # --- parameters -------------------------------------------------------------------
 
@@ -155,30 +162,15 @@ class AirloadsNode(Node):
         return response
 
     def _take_pending(self, tick_ns):
-        # The new configuration applies at this tick, but this tick's step still
-        # spans the periods of the old rate that elapsed; the new period from the
-        # next tick on (the log's from_tick_ns is this tick; replay does the same).
+        # The new configuration applies at this tick (the Stepper rebuilds the model),
+        # but this tick's step still spans the periods of the old rate that elapsed;
+        # the new period from the next tick on (the log's from_tick_ns is this tick).
         config, self._pending_config = self._pending_config, None
-        if config is None:
-            return
-        changed_rate = config.rate_hz != self.config.rate_hz
-        if changed_rate or config.airfoil != self.config.airfoil or (
-                config.initial != self.config.initial):
-            state = self._model.state
-            self._model = build_model(config.airfoil, self._model.dt, config.initial,
-                                      config.stall)
-            try:
-                self._model.state = state
-            except ModelInputError:      # last Mach outside the new range: start over
-                self._model.reset()
         self.config = config
         self._ticker.max_catch_up_ns = round(config.max_catch_up * 1e9)
-        self._inputs.configure(config)
         if self._log is not None:
             self._log_configuration(tick_ns)
-        if changed_rate:
-            return config.period_ns
-        return None
+        return config
 
     # --- ticking ----------------------------------------------------------------------
 
@@ -194,6 +186,7 @@ class AirloadsNode(Node):
         jump (``airfoil_ros.clock_jump``) for replay.
         """
         self._inputs.reset()
+        self._jumped = True             # taken by the Stepper at the next tick
         if self._log is not None:
             self._log.put_metadata('airfoil_ros.clock_jump', {
                 'from_ns': str(jump.from_ns), 'tick_ns': str(jump.to_ns),
@@ -201,15 +194,14 @@ class AirloadsNode(Node):
 
     def _tick(self, periods, lateness_ns, tick_ns):
         """Advance the model ``periods`` periods and publish; return a new period or None."""
-        period_ns = self.config.period_ns            # the periods that elapsed are of it
-        new_period = (self._take_pending(tick_ns) if self._pending_config is not None
-                      else None)
-        self._step_and_publish(periods, period_ns, lateness_ns, tick_ns)
-        if new_period:
-            self._model.dt = 1.0 / self.config.rate_hz
-        return new_period
+        rate_hz = self.config.rate_hz
+        config = self._take_pending(tick_ns) if self._pending_config is not None else None
+        self._step_and_publish(periods, lateness_ns, tick_ns, config)
+        if config is not None and config.rate_hz != rate_hz:
+            return config.period_ns
+        return None
 
-    def _step_and_publish(self, periods, period_ns, lateness_ns, tick_ns):
+    def _step_and_publish(self, periods, lateness_ns, tick_ns, config):
         counts = self._counts
         counts['ticks'] += 1
         if periods > 1:
@@ -217,15 +209,20 @@ class AirloadsNode(Node):
             counts['late_events'] += 1
         self._lateness_total.add(lateness_ns)
         self._lateness_window.add(lateness_ns)
-        if self._reset_requested:
-            self._reset_requested = False
-            self._model.reset()
+        reset, self._reset_requested = self._reset_requested, False
+        if reset:
             self._inputs.reset()
             if self._log is not None:
                 self._log.put_metadata('airfoil_ros.reset', {'tick_ns': str(tick_ns)})
-        steps = self._inputs.inputs_at(tick_ns, periods, period_ns)
-        for alpha, q, mach, stamp_ns, step_periods in steps:
-            self._step_one(alpha, q, mach, stamp_ns, step_periods, tick_ns)
+        jumped, self._jumped = self._jumped, False
+        stepper = self.stepper
+        refused = stepper.counts['step_errors'], stepper.counts['states_restored']
+        steps = stepper.tick(tick_ns, periods, run=None if config is None else config.run,
+                             reset=reset, topic_inputs=self._inputs.tick_inputs(periods),
+                             jumped=jumped)
+        self._note_refused_steps(*refused)
+        for step in steps:
+            self._publish_step(step, tick_ns)
         if not steps:
             return
         if self._log is not None:
@@ -236,34 +233,31 @@ class AirloadsNode(Node):
             self._latency_total.add(done - input_receive)
         self._last_tick_ns = done
 
-    def _step_one(self, alpha, q, mach, stamp_ns, periods, tick_ns):
-        """Step the model to the inputs of ``stamp_ns``; log the step and publish its loads."""
+    def _note_refused_steps(self, step_errors, states_restored):
+        """Count and report (rate limited) the steps the Stepper refused this tick."""
+        stepper, counts = self.stepper, self._counts
+        self.last_step_error = stepper.last_step_error
+        counts['step_errors'] = stepper.counts['step_errors']
+        counts['states_restored'] = stepper.counts['states_restored']
+        if counts['step_errors'] > step_errors:
+            self.limited_log.error('step_rejected', stepper.last_step_error)
+        if counts['states_restored'] > states_restored:
+            self.limited_log.error('state_restored', 'non-finite model state: restored the '
+                                   'last good state, nothing published for that step')
+
+    def _publish_step(self, step, tick_ns):
+        """Log one step of the Stepper and publish its loads."""
         counts = self._counts
-        good_state = self._model.state
-        try:
-            cn, cm, cc, cd = self._model.step(alpha, q, mach, periods)
-        except ModelInputError as error:    # held inputs left a changed valid range
-            counts['step_errors'] += 1
-            self.last_step_error = f'step rejected: {error}'
-            self.limited_log.error('step_rejected', self.last_step_error)
-            return
-        self.last_step_error = None            # stepping again: the reason is gone
-        if not all(map(math.isfinite, (cn, cm, cc, cd, *self._model.state.z))):
-            self._model.state = good_state     # never publish nor keep a poisoned state
-            counts['states_restored'] += 1
-            self.limited_log.error('state_restored', lambda: (
-                f'non-finite model state after alpha = {alpha!r}, q = {q!r}, mach = {mach!r}: '
-                'restored the last good state'))
-            return
+        stamp_ns, values = step.instant_ns, step.values
+        alpha, mach = values[0], values[2]
+        cn, cm, cc, cd = values[3:7]
         stall = self.config.stall
         if stall is None and abs(alpha) > self.config.alpha_attached_max:
             counts['alpha_beyond_attached'] += 1
             self.limited_log.warn('alpha_beyond_attached', lambda: (
                 f'|alpha| = {abs(alpha):.4f} rad exceeds alpha_attached_max = '
                 f'{self.config.alpha_attached_max:.4f} rad: attached-flow model, no stall'))
-        values = (alpha, q, mach, cn, cm, cc, cd)
         if stall is not None:
-            values += self._model.extra_values
             if not stall.table.covers(alpha):
                 counts['alpha_beyond_attached'] += 1
                 low, high = stall.table.alpha_range

@@ -51,12 +51,19 @@ class Window:
     input_timeout: float = 0.5
     underrun_policy: str = 'hold'
     pending: int = 0                           # wait: instants waiting for their samples
+    beyond_limit: int = 0                      # extrapolate: instants held past the limit
+    no_input_ms: float = 0.0                   # the last step's distance past the newest sample
+    latency_warning: Optional[str] = None      # more than 1 % of samples later than the delay
+    clock_steps: int = 0                       # sender clock steps (the ring restarted)
 
 
 def assess(window):
     """Level and reasons of one report.
 
-    WARN while inputs are missing, rejected, underrun or stale, while the logger
+    WARN while inputs are missing, rejected, underrun (``hold``, ``wait``; with
+    ``extrapolate`` only instants held past ``extrapolation_limit``), later than
+    ``input_delay`` for more than 1 % of the samples, after a sender clock step or
+    stale, while the logger
     drops messages, while the achieved rate is below ``rate_target * (1 -
     rate_margin)`` and while another node has the same name. ERROR when the
     logger failed, a model state was restored, the clock jumped beyond
@@ -81,8 +88,16 @@ def assess(window):
             note(WARN, f'{count} {name} rejected')
     if window.missing:
         note(WARN, f"waiting for inputs: {', '.join(window.missing)}")
-    if window.underruns:
+    if window.underruns and window.underrun_policy != 'extrapolate':
         note(WARN, f'{window.underruns} input underruns')
+    if window.beyond_limit:
+        note(WARN, f'no input for {window.no_input_ms:.0f} ms: {window.beyond_limit} instants '
+                   'further than extrapolation_limit past the newest sample, inputs held')
+    if window.latency_warning:
+        note(WARN, window.latency_warning)
+    if window.clock_steps:
+        note(WARN, f'{window.clock_steps} sender clock steps: stamps not later than the '
+                   'previous sample but on the node clock; the sample ring restarted')
     if window.future_stamps:
         note(WARN, f'{window.future_stamps} samples stamped beyond clock_tolerance in the '
                    'future: clocks out of sync')
@@ -160,7 +175,10 @@ class NodeDiagnostics:
         inputs = node._inputs
         for name, latch in inputs.latches.items():
             counts[f'{name}_rejected'] = latch.rejected
-        counts['underruns'] = inputs.aligned.underruns if inputs.aligned is not None else 0
+        aligned = inputs.aligned
+        counts['underruns'] = aligned.underruns if aligned is not None else 0
+        counts['clock_steps'] = aligned.samples.clock_steps if aligned is not None else 0
+        counts['beyond_limit'] = node.stepper.counts['extrapolated_held']
         counts['future_stamps'] = inputs.clock_rejected
         counts['log_dropped'] = node._log.dropped if node._log is not None else 0
         return counts
@@ -201,6 +219,8 @@ class NodeDiagnostics:
         log = node._log
         aligned = inputs.aligned
         stale = tuple(sorted(inputs.stale))
+        if inputs.latency is not None:
+            inputs.latency.figures()            # closes the latency window
         return Window(
             missing=tuple(name for name in needed if latches[name].value is None),
             rejected={name: delta[f'{name}_rejected'] for name in latches},
@@ -219,7 +239,11 @@ class NodeDiagnostics:
             stopped_streams=tuple(name for name in stale if name in SAMPLE_STREAMS),
             input_timeout=config.input_timeout,
             underrun_policy=aligned.underrun_policy if aligned is not None else 'hold',
-            pending=len(aligned.pending) if aligned is not None else 0)
+            pending=len(aligned.pending) if aligned is not None else 0,
+            beyond_limit=delta['beyond_limit'],
+            no_input_ms=node.stepper.last_beyond_ns * 1e-6,
+            latency_warning=inputs.latency.warning if inputs.latency is not None else None,
+            clock_steps=delta['clock_steps'])
 
     def _duplicates(self):
         node = self.node

@@ -11,43 +11,26 @@
 - ``joint_states``: ros2_control ``joint_states`` (pitch and optional plunge joint) and
   the Mach number from the ``mach`` topic or the ``mach`` parameter.
 
-Stamped modes go through ``airfoil_ros.inputs.AlignedInputs`` (interpolation at
-t - input_delay), the same code ``replay`` runs on the log. The tick thread and
-the executor share the sample ring under one lock: a sample's receive time and
-its insertion are one step, so a tick at t sees exactly the samples received before t.
+Stamped samples go into the node's ``stepping.Stepper`` (its ``AlignedInputs``:
+interpolation at t - input_delay), the code ``replay`` runs on the log. The tick
+thread and the executor share the sample ring under the Stepper's lock: a sample's
+receive time and its insertion are one step, so a tick at t sees exactly the
+samples received before t.
 """
 
-import threading
 import time
 
 from airfoil_ros.inputs import (
-    AlignedInputs, ClockError, input_limit_error, InputConfig, InputError, joint_sample,
-    LatencyBudget, stamped_sample,
+    ClockError, input_limit_error, InputError, joint_sample, LatencyBudget, stamped_sample,
 )
 from airfoil_ros.model import nondimensional_pitch_rate
 from airfoil_ros.model.kinematics import joint_inputs
 from airfoil_ros.nodes.parameters import input_error
-from airfoil_ros.stepping import step_periods
 from airfoil_ros.timing import Histogram
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64
 
 TOPIC_INPUTS = ('alpha', 'q', 'mach')
-
-
-def input_config(values):
-    """Build the validated InputConfig from the airloads node's parameter values."""
-    return InputConfig(
-        mode=values['input_mode'], delay_ns=round(values['input_delay'] * 1e9),
-        clock_tolerance_ns=round(values['clock_tolerance'] * 1e9),
-        underrun_policy=values['underrun_policy'],
-        wait_limit_ns=round(values['input_timeout'] * 1e9),
-        interpolation=values['interpolation'],
-        extrapolation_limit_ns=round(values.get('extrapolation_limit', 0.01) * 1e9),
-        derivative_q=values['q_source'] == 'derivative', pitch_joint=values['pitch_joint'],
-        plunge_joint=values['plunge_joint'], pitch_axis=float(values['pitch_axis']),
-        alpha_offset=float(values['alpha_offset']), fixed_mach=float(values['mach']),
-        alpha_limit=float(values['alpha_limit']), q_limit=float(values['q_limit']))
 
 
 def joint_inputs_error(config, sample, mach, airfoil):
@@ -77,7 +60,8 @@ class InputSubscriptions:
     Parameters
     ----------
     node : AirloadsNode
-        Supplies ``config``, the logger, the clock and the MCAP log.
+        Supplies ``config``, ``stepper`` (its ``aligned`` and ``lock``), the rate
+        limited log, the ticks' clock and the MCAP log.
     qos : QoSProfile
     """
 
@@ -85,10 +69,10 @@ class InputSubscriptions:
         self._node = node
         config = node.config.inputs
         self.mode = config.mode
-        self._lock = threading.Lock()
+        self._lock = node.stepper.lock
+        self.aligned = node.stepper.aligned
         self._log = None
         self._alpha_previous = None
-        self._last_instant = None       # stamped modes: the instant of the last step [ns]
         self._waiting_logged = False
         self._velocity_noted = False
         self.clock_rejected = 0
@@ -103,12 +87,10 @@ class InputSubscriptions:
             names = ('inputs',)
             subscriptions = {'inputs': (JointState, 'inputs')}
         else:
-            names = ('joint_states',) + (() if config.mach else ('mach',))
+            names = ('joint_states',) + (() if config.fixed_mach else ('mach',))
             subscriptions = {name: (JointState if name == 'joint_states' else Float64, name)
                              for name in names}
         self.latches = {name: _Latch() for name in names}
-        self.aligned = None if self.mode == 'topics' else AlignedInputs(
-            input_config(node.parameter_values()), node.config.airfoil)
         self.latency = None if self.aligned is None else LatencyBudget(
             self.aligned.config.delay_ns, Histogram)
         self.subscriptions = {
@@ -119,13 +101,6 @@ class InputSubscriptions:
     def log_to(self, writer):
         """Log every accepted input message to ``writer``, log time = receive time."""
         self._log = writer
-
-    def configure(self, config):
-        """Take a new configuration's airfoil and kinematics, keeping the samples."""
-        if self.aligned is not None:
-            with self._lock:
-                self.aligned.configure(input_config(self._node.parameter_values()),
-                                       config.airfoil)
 
     def _callback(self, name):
         latch = self.latches[name]
@@ -140,8 +115,9 @@ class InputSubscriptions:
                     latch.rejected += 1
                     if isinstance(error, ClockError):
                         self.clock_rejected += 1
-                    node.get_logger().warn(f'rejected {name}: {error}; holding the last valid '
-                                           'sample', throttle_duration_sec=1.0)
+                    reason = str(error)
+                    node.limited_log.warn(f'rejected_{name}', lambda: (
+                        f'rejected {name}: {reason}; holding the last valid sample'))
                     return
                 latch.value = value
                 latch.receive_ns = time.monotonic_ns()
@@ -191,36 +167,26 @@ class InputSubscriptions:
 
     # --- the tick's input part --------------------------------------------------------
 
-    def inputs_at(self, tick_ns, periods, period_ns):
-        """Return the steps of the tick at ``tick_ns``: [(alpha, q, mach, stamp_ns, periods)].
+    def tick_inputs(self, periods):
+        """Return a tick's ``topics`` inputs (alpha, q, mach), or None.
 
-        ``stamp_ns`` is the instant the inputs (and so the loads) belong to. In the
-        stamped modes one step per period, at ``tick_ns - input_delay`` and at the
-        instants of missed periods before it (``AlignedInputs.due``), each one
-        period long; with topics one step of ``periods`` periods to the tick. Empty
-        while an input is still missing.
+        Stamped modes: None (the Stepper takes the samples); checks staleness
+        and notes once while no input arrived. ``topics``: the latest valid value
+        of each (None while one is still missing), q from the tick difference of
+        alpha with ``q_source:=derivative``.
         """
         latches = self.latches
         config = self._node.config
         if self.aligned is not None:
-            with self._lock:
-                instants = self.aligned.due(tick_ns, periods, period_ns)
-                due = [(instant, self.aligned.inputs_at(instant, tick_ns)[:3])
-                       for instant in instants]
             self._check_stale(latches)
-            if not due and self.aligned.evaluations == 0:
+            if self.aligned.evaluations == 0:
                 self._note_waiting(list(latches))
-            steps = []
-            for instant, inputs in due:     # not one period after dropped instants, across
-                last, self._last_instant = self._last_instant, instant   # a rate change
-                steps.append((*inputs, instant, 1 if last is None else step_periods(
-                    instant - last, period_ns)))
-            return steps
+            return None
         needed = TOPIC_INPUTS if config.q_source == 'topic' else ('alpha', 'mach')
         missing = [name for name in needed if latches[name].value is None]
         if missing:
             self._note_waiting(missing)
-            return []
+            return None
         self._check_stale(latches)
         alpha, mach = latches['alpha'].value, latches['mach'].value
         if config.q_source == 'topic':
@@ -230,12 +196,11 @@ class InputSubscriptions:
             q = nondimensional_pitch_rate(config.airfoil, (alpha - previous) * (
                 config.rate_hz / periods), mach)
             self._alpha_previous = alpha
-        return [(alpha, q, mach, tick_ns, periods)]
+        return alpha, q, mach
 
     def reset(self):
-        """Forget the tick-difference derivative and the last step (on a model reset)."""
+        """Forget the tick-difference derivative (on a reset or a clock jump)."""
         self._alpha_previous = None
-        self._last_instant = None
 
     def _note_waiting(self, missing):
         if not self._waiting_logged:
@@ -293,9 +258,18 @@ class InputSubscriptions:
             if aligned.underruns:
                 problems.append(f'{aligned.underruns} input underruns (up to '
                                 f'{aligned.underrun_max_ns * 1e-6:.3f} ms late)')
-            values.update(self.latency.figures())
+            values.update(self.latency.last_figures)
             if self.latency.warning:
                 problems.append(self.latency.warning)
+            stepper = self._node.stepper
+            counts = stepper.counts
+            values['input_extrapolated'] = counts['extrapolated']
+            values['input_extrapolated_beyond_limit'] = counts['extrapolated_held']
+            values['extrapolation_max_ms'] = round(stepper.extrapolation_max_ns * 1e-6, 3)
+            values['corrections'] = counts['corrections']
+            values['corrected_instants'] = counts['corrected_instants']
+            values['corrections_abandoned'] = counts['corrections_abandoned']
+            values['inputs_clipped'] = counts['inputs_clipped']
             values['input_clock_steps'] = aligned.samples.clock_steps
             values['input_stamps_in_future'] = self.clock_rejected
             if self.clock_rejected:

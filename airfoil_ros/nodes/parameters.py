@@ -11,11 +11,12 @@ from dataclasses import dataclass
 import math
 from typing import Optional
 
-from airfoil_ros.inputs import INPUT_MODES, INTERPOLATIONS, UNDERRUN_POLICIES
+from airfoil_ros.inputs import INPUT_MODES, InputConfig, INTERPOLATIONS, UNDERRUN_POLICIES
 from airfoil_ros.model import AirfoilParams, ParameterError
 from airfoil_ros.model.stall import load_stall_params, StallParams
 from airfoil_ros.nodes import parameter_spec
 from airfoil_ros.nodes.parameter_spec import ParameterSpec
+from airfoil_ros.stepping import RunConfig
 
 __all__ = ['PARAMETERS', 'NodeConfig', 'InputConfig', 'ParameterError', 'ParameterSpec',
            'node_config', 'input_config', 'input_error', 'defaults', 'markdown_table',
@@ -62,17 +63,24 @@ PARAMETERS = (
                   -math.pi, math.pi),
     ParameterSpec('mach', 0.0, "joint_states: fixed Mach number [-]; 0 = take the 'mach' "
                   'topic', 0.0, 1.0),
-    ParameterSpec('input_delay', 0.0, 'stamped, joint_states: a tick at t evaluates the '
-                  'inputs at t - input_delay by interpolation and stamps the loads so [s]',
+    ParameterSpec('input_delay', 0.002, 'stamped, joint_states: a tick at t evaluates the '
+                  'inputs at t - input_delay by interpolation and stamps the loads so [s] '
+                  '(diagnostics report the delay that would cover 99.9 % of the samples)',
                   0.0, 1.0, read_only=True),
-    ParameterSpec('underrun_policy', 'hold', 'stamped, joint_states: when no sample reaches '
-                  't - input_delay, hold the newest and step on time, or wait for the samples '
-                  'and step (and publish) that instant late, for at most input_timeout',
+    ParameterSpec('underrun_policy', 'extrapolate', 'stamped, joint_states: when no sample '
+                  'reaches t - input_delay, extrapolate (on time, up to extrapolation_limit '
+                  'past the newest sample; re-stepped with the true inputs when they arrive), '
+                  'hold the newest and step on time, or wait for the samples and step (and '
+                  'publish) that instant late, for at most input_timeout',
                   choices=UNDERRUN_POLICIES, read_only=True),
-    ParameterSpec('interpolation', 'linear', 'stamped (q topic), joint_states (with '
-                  'velocities): between two samples linear in each value, or cubic Hermite in '
-                  'alpha (theta, h) with the rates the samples carry, O(dt^4) instead of O(dt^2) '
-                  'for a sender slower than the node', choices=INTERPOLATIONS, read_only=True),
+    ParameterSpec('extrapolation_limit', 0.01, 'stamped, joint_states with underrun_policy '
+                  'extrapolate: how far past the newest sample the inputs are extrapolated; '
+                  'beyond, they are held (counted) [s]', 0.0, 1.0),
+    ParameterSpec('interpolation', 'hermite', 'stamped (q topic), joint_states (with '
+                  'velocities): between two samples cubic Hermite in alpha (theta, h) with the '
+                  'rates the samples carry, O(dt^4), and the model steps with a cubic hold; or '
+                  'linear in each value, O(dt^2) (samples without rates are always linear)',
+                  choices=INTERPOLATIONS, read_only=True),
     ParameterSpec('clock_tolerance', 0.05, 'stamped, joint_states: a sample stamped further '
                   'than this in the future is rejected (clocks out of sync) [s]', 0.0, 3600.0),
     ParameterSpec('input_timeout', 0.5, 'an input older than this is stale [s]', 1e-3, 3600.0),
@@ -156,13 +164,19 @@ class NodeConfig:
     span: float
     rate_margin: float
     max_catch_up: float = MAX_CATCH_UP
-    inputs: 'InputConfig' = None
+    inputs: InputConfig = None
     stall: Optional[StallParams] = None
 
     @property
     def period_ns(self):
         """Tick period [ns]."""
         return round(1e9 / self.rate_hz)
+
+    @property
+    def run(self):
+        """Return the RunConfig of ``stepping.Stepper``: what a tick (and a replay) needs."""
+        return RunConfig(airfoil=self.airfoil, rate_hz=self.rate_hz, initial=self.initial,
+                         inputs=self.inputs, stall=self.stall)
 
     @property
     def wrench(self):
@@ -223,34 +237,29 @@ def node_config(values):
             'alpha_limit', 'q_limit', 'density', 'span', 'rate_margin', 'max_catch_up')})
 
 
-@dataclass(frozen=True)
-class InputConfig:
-    """The input path's validated parameters (see ``airfoil_ros.inputs``)."""
+def input_config(values, airfoil=None):
+    """Build the input path's validated ``InputConfig`` from parameter values.
 
-    mode: str
-    pitch_joint: str
-    plunge_joint: str
-    pitch_axis: float
-    alpha_offset: float
-    mach: float
-    delay_ns: int
-    clock_tolerance_ns: int
-
-
-def input_config(values, airfoil):
-    """Validate the input path's parameters (the ranges are checked by ``node_config``)."""
+    The ranges are checked by ``node_config``; with ``airfoil`` a fixed ``mach``
+    is checked against its range. ``replay`` rebuilds an older log's config here.
+    """
     mach = float(values['mach'])
-    if mach and airfoil.mach_error(mach):
+    if mach and airfoil is not None and airfoil.mach_error(mach):
         raise ParameterError(f'mach = {mach}: expected 0 (the mach topic) or '
                              + airfoil.mach_error(mach))
     if values['input_mode'] == 'joint_states' and not values['pitch_joint']:
         raise ParameterError("pitch_joint = '': joint_states needs a pitch joint name")
     return InputConfig(
-        mode=values['input_mode'], pitch_joint=values['pitch_joint'],
+        mode=values['input_mode'], delay_ns=round(values['input_delay'] * 1e9),
+        clock_tolerance_ns=round(values['clock_tolerance'] * 1e9),
+        underrun_policy=values['underrun_policy'],
+        wait_limit_ns=round(values['input_timeout'] * 1e9),
+        interpolation=values['interpolation'],
+        extrapolation_limit_ns=round(values['extrapolation_limit'] * 1e9),
+        derivative_q=values['q_source'] == 'derivative', pitch_joint=values['pitch_joint'],
         plunge_joint=values['plunge_joint'], pitch_axis=float(values['pitch_axis']),
-        alpha_offset=float(values['alpha_offset']), mach=mach,
-        delay_ns=round(values['input_delay'] * 1e9),
-        clock_tolerance_ns=round(values['clock_tolerance'] * 1e9))
+        alpha_offset=float(values['alpha_offset']), fixed_mach=mach,
+        alpha_limit=float(values['alpha_limit']), q_limit=float(values['q_limit']))
 
 
 def input_error(config, name, value):
