@@ -324,21 +324,33 @@ def neighbour_slopes(t, v):
     width = min(n, 4)
     # First node of each interval's stencil: i - 1, clipped so the stencil fits.
     first = np.clip(np.arange(n - 1) - 1, 0, n - width)
-    nodes = first[:, None] + np.arange(width)                # (n - 1, width)
-    x = t[nodes]
-    values = v[nodes]
-    differences = x[:, :, None] - x[:, None, :]             # x_j - x_k
-    np.einsum('ijj->ij', differences)[...] = 1.0
-    weights = 1.0 / np.prod(differences, axis=2)           # barycentric w_j
-    h = np.diff(t)
+    x = [t[first + k] for k in range(width)]                 # (n - 1,) each
+    values = [v[first + k] for k in range(width)]
+    # w_k prod_{m != k} (x_k - x_m) = 1; only ratios w_k / w_j enter, so keep the products
+    products = []
+    for k in range(width):
+        product = np.ones(n - 1)
+        for m in range(width):
+            if m != k:
+                product = product * (x[k] - x[m])
+        products.append(product)
+    h = t[1:] - t[:-1]
+    local = np.arange(n - 1) - first                         # stencil index of t[i]
     slopes = []
     for end in (0, 1):
-        j = np.arange(n - 1) - first + end                   # the node t[i + end]
-        rows = np.arange(n - 1)
-        gap = x[rows, j][:, None] - x                         # x_j - x_k
-        gap[rows, j] = 1.0
-        derivative = weights / weights[rows, j][:, None] / gap
-        derivative[rows, j] = 0.0
-        derivative[rows, j] = -derivative.sum(axis=1)
-        slopes.append(h * np.einsum('ij,ij->i', derivative, values))
+        # p'(x_j) = sum_{k != j} (w_k / w_j) (v_k - v_j) / (x_j - x_k), j = node of t[i + end]
+        j = local + end
+        derivative = np.zeros(n - 1)
+        for node in range(width):
+            at = j == node
+            if not at.any():
+                continue
+            total = np.zeros(np.count_nonzero(at))
+            for k in range(width):
+                if k != node:
+                    total += (products[node][at] / products[k][at]
+                              * (values[k][at] - values[node][at])
+                              / (x[node][at] - x[k][at]))
+            derivative[at] = total
+        slopes.append(h * derivative)
     return slopes[0], slopes[1]
