@@ -429,3 +429,48 @@ def test_late_samples_are_underruns_and_future_stamps_are_refused(rig):
     assert values['input_stamps_in_future'] == '1'
     assert 'clocks out of sync' in status.message
     assert float(values['input_underrun_max_ms']) >= 1.0
+
+
+def _level(status):
+    return status.level[0] if isinstance(status.level, bytes) else status.level
+
+
+@pytest.mark.parametrize('rig', [{'input_mode': 'stamped', 'diagnostics_period': 0.05}],
+                         indirect=True)
+def test_defect17_16_stamped_mode_with_the_default_delay_is_ok(rig):
+    # Samples received as they are stamped: the default input_delay (2 ms) covers
+    # them, so no tick underruns and the diagnostics are OK (with delay 0: WARN forever).
+    rig.set_clock(START_NS)
+    names = ['alpha', 'mach', 'q']
+    for k in range(1, 160):
+        tick = START_NS + k * 1_000_000
+        rig.send_sample('inputs', tick - 1_000_000, names, [0.02 + 1e-4 * k, MACH, 0.001])
+        rig.tick(expect_output=k > 3)
+    rig.spin_until(lambda: len(rig.diagnostics) >= 2)
+    assert rig.node._inputs.aligned.underruns == 0
+    status = rig.diagnostics[-1].status[0]
+    values = {kv.key: kv.value for kv in status.values}
+    assert _level(status) == 0, status.message
+    assert values['input_extrapolated'] == '0'
+    assert float(values['input_later_than_delay_percent_total']) == 0.0
+
+
+@pytest.mark.parametrize('rig', [{'input_mode': 'stamped'}], indirect=True)
+def test_a_sender_that_stops_is_extrapolated_then_held_with_a_warning(rig):
+    rig.set_clock(START_NS)
+    names = ['alpha', 'mach', 'q']
+    for k in range(1, 20):
+        tick = START_NS + k * 1_000_000
+        rig.send_sample('inputs', tick - 1_000_000, names, [0.02 + 1e-3 * k, MACH, 0.001])
+        rig.tick(expect_output=k > 3)
+    for _ in range(200):                            # the sender stopped: 200 ms, on time
+        assert rig.tick() is not None
+    counts = rig.node.stepper.counts
+    assert counts['extrapolated'] == 200 - 1                 # 18 ms is the newest sample
+    assert counts['extrapolated_held'] == 200 - 1 - 10      # past the 10 ms limit
+    assert len(rig.node.stepper._provisional) <= 100 and counts['corrections_abandoned'] >= 1
+    status, values = rig.latest_diagnostics()
+    assert _level(status) >= 1 and re.search(
+        r'no input for \d+ ms: \d+ instants further than extrapolation_limit',
+        status.message), status.message
+    assert float(values['extrapolation_max_ms']) >= 199.0

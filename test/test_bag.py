@@ -358,7 +358,7 @@ def _sample_message(mode, t, velocities=True):
 def _record_samples(path, overrides, ticks=100, namespace=None):
     """Log a sim-time run fed by a 500 Hz sender with a 6-tick outage, a reset and rate changes.
 
-    Returns the node's underrun count.
+    Returns the node's underrun count and its Stepper's counts.
     """
     rig = Rig(mcap_path=str(path), namespace=namespace, **overrides)
     mode = overrides['input_mode']
@@ -387,7 +387,7 @@ def _record_samples(path, overrides, ticks=100, namespace=None):
                 assert rig.reset().success
             if k == 70:
                 assert rig.node.set_parameters([Parameter('rate_hz', value=500.0)])[0].successful
-        return rig.node._inputs.aligned.underruns
+        return rig.node._inputs.aligned.underruns, dict(rig.node.stepper.counts)
     finally:
         rig.close()
 
@@ -396,8 +396,10 @@ def _record_samples(path, overrides, ticks=100, namespace=None):
 def test_replay_reruns_interpolation_kinematics_and_underruns_of_every_mode(tmp_path, name):
     overrides = INPUT_MODES[name]
     path = tmp_path / f'{name}.mcap'
-    underruns = _record_samples(path, overrides)
+    underruns, counts = _record_samples(path, overrides)
     recording, _, errors = compare(path)
+    if overrides.get('underrun_policy', 'extrapolate') == 'extrapolate':   # the default
+        assert counts['extrapolated'] >= 6 and counts['corrections'] >= 1, counts
     assert recording.mode == overrides['input_mode']
     assert underruns >= 6                       # the outage, at least
     assert len(recording.configs) == 3 and len(recording.resets) == 1
