@@ -275,3 +275,49 @@ def test_calibrate_command_bad_input_is_one_line_rc_2_nothing_written(tmp_path, 
     assert len(error) == 1 and error[0].startswith('airfoil-ros calibrate: '), error
     assert re.search(message, error[0]), error[0]
     assert sorted(p.name for p in tmp_path.iterdir()) == ['bad.csv', 'frame.csv']
+
+
+# --- the shipped calibration (config/airfoils/naca0012.yaml) --------------------------------
+
+SHIPPED = ROOT / 'config' / 'airfoils' / 'naca0012.yaml'
+
+
+def shipped():
+    """(StallParams as the node loads the shipped table, its calibration record, frames)."""
+    import yaml
+    from airfoil_ros.model.stall import load_stall_params
+    record = yaml.safe_load(SHIPPED.read_text())['calibration']
+    frames = [cal.load_frame(FRAMES / f'{name}.csv') for name in record['frames']]
+    return load_stall_params(str(SHIPPED)), record, frames
+
+
+def test_shipped_table_is_the_output_of_its_recorded_command():
+    stall, record, frames = shipped()
+    assert record['command'].startswith('airfoil-ros calibrate data/mcalister1982 ')
+    assert '--out config/airfoils/naca0012.yaml' in record['command']
+    assert SHIPPED.read_text().splitlines()[1] == '# calibrate:   ' + record['command']
+    assert len(frames) == 57                       # the frames at M 0.25-0.31
+    # every frame's training error, recomputed with the constants the node loads
+    sampling = cal.Sampling(record['cycles'], record['per_cycle'])
+    for frame in frames:
+        errors = cal.frame_errors(frame, stall, sampling)
+        after = record['frames'][frame.name]['after']
+        assert errors['lift'] == pytest.approx(after[0], abs=1e-9), frame.name
+        assert errors['cm'] == pytest.approx(after[1], abs=1e-9), frame.name
+
+
+@pytest.mark.slow
+def test_a_short_rerun_of_the_shipped_calibration_stays_at_the_shipped_constants():
+    # The fast version of the shipped calibration (marked slow: about a minute): every
+    # training frame, at most 30 evaluations, restarted at the shipped constants. The
+    # Jacobian's steps are 1 % of each bound's span: the optimizer resolves no finer.
+    stall, record, frames = shipped()
+    result = cal.calibrate(frames, stall, free=record['free'], bounds=record['bounds'],
+                           weights=record['weights'], sampling=cal.Sampling(
+                               record['cycles'], record['per_cycle']),
+                           max_evaluations=30, tolerance=record['tolerance'])
+    for name in record['free']:
+        low, high = record['bounds'][name]
+        assert result.constants[name] == pytest.approx(getattr(stall, name),
+                                                       abs=0.01 * (high - low)), name
+    assert record['cost'] * 0.99 <= result.cost <= record['cost'] * (1 + 1e-9)

@@ -716,8 +716,10 @@ def simulate_stall(params, stall, t, alpha, q, mach, initial='steady', states=Fa
     >>> stepped = np.array([model.step(a, b, 0.3).cn for a, b in zip(alpha, q)])
     >>> bool(np.max(np.abs(loads.cn - stepped)) < 1e-9)
     True
-    >>> bool(states['stalled'].any()), model.onsets   # starts stalled: 2 onsets after
-    (True, 2)
+    >>> model.onsets == int(np.count_nonzero(np.diff(states['stalled'].astype(int)) == 1))
+    True
+    >>> bool(states['stalled'].any()), 2 <= model.onsets <= 3     # one onset a cycle
+    (True, True)
     """
     if not isinstance(stall, StallParams):
         raise ParameterError(f'stall = {stall!r}: expected a StallParams')

@@ -7,8 +7,8 @@ Mach M and reduced frequency k (its CSV's second line). The models run five
 cycles (chord 0.61 m, a = 340 m/s, the issue's conditions) and are compared
 over the last one at the data's phases (the ``*_phase`` series): rms error of
 C_L, C_M, C_D for the attached model (C_N_alpha = 2 pi / beta) and the stall
-model (``config/airfoils/naca0012.yaml`` with ``StallParams``' defaults, the
-same for every frame).
+model (``config/airfoils/naca0012.yaml`` with ``StallParams``' defaults, and with
+the table's calibrated ``stall_constants``; each the same for every frame).
 """
 
 from dataclasses import dataclass, field
@@ -20,7 +20,7 @@ from typing import Dict
 
 from airfoil_ros.model import AirfoilParams, simulate
 from airfoil_ros.model.airfoil_table import AirfoilTable
-from airfoil_ros.model.stall import simulate_stall, StallParams
+from airfoil_ros.model.stall import load_stall_params, simulate_stall, StallParams
 import numpy as np
 
 CHORD, SPEED_OF_SOUND = 0.61, 340.0
@@ -149,7 +149,10 @@ def plot_frame(path, frame, alpha_deg, curves):
         data = frame.series[f'{coefficient}_alpha']
         axis.plot(data[:, 0], data[:, 1], 'k.', label='McAlister et al. 1982')
         axis.plot(alpha_deg, curves['attached'][coefficient], 'b--', label='attached model')
-        axis.plot(alpha_deg, curves['stall'][coefficient], 'r-', label='stall model')
+        axis.plot(alpha_deg, curves['stall'][coefficient], 'g-', label='stall model, defaults')
+        if 'calibrated' in curves:
+            axis.plot(alpha_deg, curves['calibrated'][coefficient], 'r-',
+                      label='stall model, calibrated')
         axis.set_xlabel('alpha [deg]')
         axis.set_ylabel(labels[coefficient])
         axis.grid(True)
@@ -161,33 +164,104 @@ def plot_frame(path, frame, alpha_deg, curves):
     pyplot.close(figure)
 
 
+def shipped_calibration():
+    """Return (StallParams with the shipped constants, the file's calibration record)."""
+    import yaml
+    path = data_path('airfoils', 'naca0012.yaml', kind='config')
+    record = (yaml.safe_load(path.read_text()) or {}).get('calibration')
+    return load_stall_params(str(path)), record
+
+
+def calibration_lines(stall, record):
+    """Issue 16's figures: training (recomputed now) and held-out (as calibrate recorded).
+
+    Returns (lines, [(description, value, limit, passed)]).
+    """
+    from airfoil_ros.model import calibration as cal
+    if not record:
+        return ['no calibration record in the shipped table (no airfoil-ros calibrate run)'], []
+    sampling = cal.Sampling(record['cycles'], record['per_cycle'])
+    frames = [cal.load_frame(data_path('mcalister1982', f'{name}.csv'))
+              for name in record['frames']]
+    training = {f.name: cal.frame_errors(f, stall, sampling) for f in frames}
+    rows = record['frames']
+    as_errors = {kind: {name: {'lift': row[kind][0], 'cm': row[kind][1]}
+                        for name, row in rows.items()} for kind in ('attached', 'held_out')
+                 if all(kind in row for row in rows.values())}
+    lines = [f"calibration of {record['date']}: {record['command']}"]
+    for name in FRAMES:
+        key = f'frame_{name}'
+        if key in rows:
+            held = rows[key].get('held_out')
+            lines.append(f'  {name}: training {training[key]["lift"]:.3f} / '
+                         f'{training[key]["cm"]:.4f}' + (f', held-out {held[0]:.3f} / '
+                                                         f'{held[1]:.4f}' if held else ''))
+    from airfoil_ros.tools.calibrate.command import summary_lines
+    lines += ['  ' + line for line in summary_lines(
+        frames, as_errors['attached'], training, as_errors.get('held_out'))]
+    checks = []
+    held_out = as_errors.get('held_out')
+    if held_out is not None:
+        stall_frames = [f for f in frames if f.mach_span[0] >= 0.25 and cal.reaches_stall(f)]
+        attached_frames = [f for f in frames if not cal.reaches_stall(f)]
+        for coefficient, limit in (('lift', 0.06), ('cm', 0.02)):
+            value = float(np.median([held_out[f.name][coefficient] for f in stall_frames]))
+            checks.append((f'issue 16: held-out {coefficient} rms median of the '
+                           f'{len(stall_frames)} stall frames', value, limit, value <= limit))
+        for label, chosen, margin in (('stall', stall_frames, 0.0),
+                                      ('attached', attached_frames, 0.01)):
+            excess = max(held_out[f.name]['lift'] - as_errors['attached'][f.name]['lift']
+                         for f in chosen)
+            checks.append((f'issue 16: largest held-out C_L rms above the attached model, '
+                           f'{label} frames', excess, margin, excess <= margin))
+    return lines, checks
+
+
 def validate_frames(output_dir=None, print_line=print):
-    """Run every frame, print the rms table and targets, plot; return the failures."""
+    """Run every frame, print the rms table and targets, plot; return the failures.
+
+    Two stall models: ``StallParams``' defaults and the shipped table's calibrated
+    constants (``airfoil-ros calibrate``); then the calibration's training figures
+    (recomputed) and held-out figures (as the calibration recorded them).
+    """
     table_file = naca0012_table()
-    stall = StallParams(table_file)
+    defaults = StallParams(table_file)
+    calibrated, record = shipped_calibration()
     print_line(f'McAlister et al. (1982) frames, NACA 0012, chord {CHORD} m, '
                f'a = {SPEED_OF_SOUND} m/s; last of {CYCLES} cycles at the data phases')
-    print_line(f'stall model: {table_file.name} table, T_p {stall.t_p}, T_f {stall.t_f}, '
-               f'T_v {stall.t_v}, T_vl {stall.t_vl}, delta_alpha1 {stall.delta_alpha1_deg} deg '
-               '(same for every frame)')
+    for label, stall in (('stall model (defaults)', defaults),
+                         ('calibrated stall model', calibrated)):
+        print_line(f'{label}: {table_file.name} table, '
+                   + ', '.join(f'{n} {v:.4g}' for n, v in stall.constants().items()))
     print_line('| frame | case | model | C_L rms (p-p) | C_M rms (p-p) | C_D rms (p-p) |')
     print_line('|---|---|---|---|---|---|')
     failures = 0
     for name in FRAMES:
         frame = Frame.load(name)
-        phase, alpha_deg, curves = run_models(frame, stall=stall)
+        phase, alpha_deg, curves = run_models(frame, stall=defaults)
+        curves['calibrated'] = run_models(frame, stall=calibrated)[2]['stall']
         table = errors(frame, phase, curves)
         case = f'M {frame.mach}, k {frame.k}, {frame.mean_deg:g} +- {frame.amplitude_deg:g} deg'
-        for model in ('attached', 'stall'):
+        for model in ('attached', 'stall', 'calibrated'):
             cells = ' | '.join(f"{table[model, c]:.3f} ({table['p-p', c]:.3f})"
                                for c in COEFFICIENTS)
             print_line(f'| {name} | {case} | {model} | {cells} |')
-        for description, value, limit, passed in target_checks(name, table):
+        calibrated_table = dict(table)
+        for c in COEFFICIENTS:
+            calibrated_table['stall', c] = table['calibrated', c]
+        for description, value, limit, passed in target_checks(name, calibrated_table):
             failures += not passed
-            print_line(f'  {"PASS" if passed else "FAIL"} {description} = {value:.4f} '
-                       f'(limit {limit:.4f})')
+            print_line(f'  {"PASS" if passed else "FAIL"} calibrated {description} = '
+                       f'{value:.4f} (limit {limit:.4f})')
         if output_dir is not None:
             path = Path(output_dir) / f'mcalister_{name}.png'
             plot_frame(path, frame, alpha_deg, curves)
             print_line(f'  plot: {path}')
+    lines, checks = calibration_lines(calibrated, record)
+    for line in lines:
+        print_line(line)
+    for description, value, limit, passed in checks:
+        failures += not passed
+        print_line(f'  {"PASS" if passed else "FAIL"} {description} = {value:.4f} '
+                   f'(limit {limit:.4f})')
     return failures
