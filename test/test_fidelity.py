@@ -21,7 +21,8 @@ def _live(params, values, stamps_ns):
     """Return the node's loads: its model stepping since the first stamp, exact samples."""
     motion = build_motion(values['motion'], values)
     alpha, q, mach = motion((stamps_ns - values['time_origin_ns']) * 1e-9)
-    return np.column_stack(simulate(params, (stamps_ns - stamps_ns[0]) * 1e-9, alpha, q, mach))
+    return np.column_stack(simulate(params, (stamps_ns - stamps_ns[0]) * 1e-9, alpha, q, mach,
+                                    hold='cubic'))
 
 
 @pytest.mark.parametrize('period_ns', [1_000_000, 500_000], ids=['1kHz', '2kHz'])

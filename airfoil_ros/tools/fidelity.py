@@ -46,8 +46,11 @@ def commanded(values, stamps_ns, offsets_ns=0.0):
     return motion((since_origin + np.asarray(offsets_ns)) * 1e-9)
 
 
-def offline_loads(params, values, stamps_ns, refine=1, warmup_ns=WARMUP_NS):
+def offline_loads(params, values, stamps_ns, refine=1, warmup_ns=WARMUP_NS, hold='cubic'):
     """``simulate`` on exact motion samples at ``stamps_ns`` (``refine`` x finer); (N, 4).
+
+    ``hold`` is the model's hold between samples: 'cubic' (the node's, with
+    ``interpolation hermite``, its default) or 'linear'.
 
     The solution runs on the node's grid: every multiple of the shortest stamp
     interval (the node's period) from ``warmup_ns`` before the first stamp to the
@@ -67,7 +70,8 @@ def offline_loads(params, values, stamps_ns, refine=1, warmup_ns=WARMUP_NS):
     fine = np.interp(np.arange((n - 1) * refine + 1) / refine, np.arange(n),
                      (grid - grid[0]).astype(float))
     alpha, q, mach = commanded(values, grid[0], fine)
-    loads = np.column_stack(simulate(params, fine * 1e-9, alpha, q, mach))[::refine]
+    loads = np.column_stack(simulate(params, fine * 1e-9, alpha, q, mach,
+                                     hold=hold))[::refine]
     return loads[np.searchsorted(grid, stamps)]
 
 

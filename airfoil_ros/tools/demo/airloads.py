@@ -4,12 +4,13 @@
 
 A launcher in Python (``ros2 launch`` is not available everywhere this runs):
 starts both console scripts with the shipped parameter files, prints the loads
-twice a second and the node's timing at the end. By default the inputs travel
-as a rig publishes them (``joint_states``, stamped) and the node evaluates them
-2 ms in the past (``input_delay``), waiting for samples that come later than that
-(``underrun_policy:=wait``: those loads are published late rather than wrong),
-interpolating cubically with the joint velocities (``interpolation:=hermite``);
-``--inputs topics`` uses the three Float64 topics. The demo ends with the live
+twice a second and the node's timing at the end. The inputs travel as a rig
+publishes them (``joint_states``, stamped) and the node runs at its defaults: it
+evaluates them 2 ms in the past (``input_delay``), interpolating cubically with
+the joint velocities (``interpolation hermite``), and steps a sample that comes
+later than that on time with extrapolated inputs, re-stepped once the sample is
+there (``underrun_policy extrapolate``); ``--inputs topics`` uses the three
+Float64 topics. The demo ends with the live
 loads against the offline solution of the commanded motion at the same instants,
 and a plot of the last cycles beside the log.
 """
@@ -27,7 +28,9 @@ from airfoil_ros.bag.rosbag2 import BagError
 from airfoil_ros.bag.writer import new_log
 from airfoil_ros.model import AirfoilParams
 from airfoil_ros.tools import fidelity
-from airfoil_ros.tools.processes import config_file, executable, stop_processes
+from airfoil_ros.tools.processes import (
+    config_file, demo_domain_id, executable, stop_processes,
+)
 from diagnostic_msgs.msg import DiagnosticArray
 import numpy as np
 import rclpy
@@ -43,7 +46,7 @@ class _Summary(Node):
         self.count = 0
         self.stamps, self.loads = [], []
         self.diagnostics = {}
-        # Deep enough for the bursts of loads published late (underrun_policy wait).
+        # Deep enough for the bursts of loads a late tick publishes.
         self.create_subscription(JointState, 'airloads', self._on_airloads, 1000)
         self.create_subscription(DiagnosticArray, '/diagnostics', self._on_diagnostics, 10)
 
@@ -60,11 +63,9 @@ class _Summary(Node):
                 self.diagnostics = {kv.key: kv.value for kv in status.values}
 
 
-STAMPED = ['-p', 'input_delay:=0.002', '-p', 'underrun_policy:=wait',
-           '-p', 'interpolation:=hermite']
-INPUTS = {
-    'joint_states': (['-p', 'input_mode:=joint_states', *STAMPED], 'joint_states'),
-    'stamped': (['-p', 'input_mode:=stamped', *STAMPED], 'stamped'),
+INPUTS = {                  # the node's defaults otherwise (config/airloads_node.yaml)
+    'joint_states': (['-p', 'input_mode:=joint_states'], 'joint_states'),
+    'stamped': (['-p', 'input_mode:=stamped'], 'stamped'),
     'topics': (['-p', 'input_mode:=topics'], 'topics'),
 }
 
@@ -72,7 +73,7 @@ INPUTS = {
 def run_demo(duration_s, mcap_path, print_line=print, inputs='joint_states'):
     """Run the demo for ``duration_s`` seconds; return 0 when loads streamed."""
     start_ns = time.time_ns()
-    domain_id = 60 + os.getpid() % 40
+    domain_id = demo_domain_id()
     environment = dict(os.environ, ROS_DOMAIN_ID=str(domain_id))
     node_inputs, output = INPUTS[inputs]
     node_args = ['--ros-args', '--params-file', str(config_file('airloads_node.yaml')),
@@ -94,7 +95,7 @@ def run_demo(duration_s, mcap_path, print_line=print, inputs='joint_states'):
     executor.add_node(summary)
     print_line('demo: harmonic pitch 5 deg +- 5 deg (+0.5 deg 3rd harmonic), M = 0.4, '
                f'k = 0.075, model at 1 kHz, inputs {inputs}'
-               + (', input_delay 2 ms, underrun_policy wait, interpolation hermite'
+               + (', input_delay 2 ms, underrun_policy extrapolate, interpolation hermite'
                   if inputs != 'topics' else ''))
     print_line(f"{'t [s]':>6s} {'alpha [deg]':>11s} {'C_N':>8s} {'C_M':>8s} {'C_C':>8s} "
                f"{'C_D':>8s} {'msgs':>6s}")
@@ -131,12 +132,9 @@ def run_demo(duration_s, mcap_path, print_line=print, inputs='joint_states'):
         print_line(f"node: {values.get('rate_hz_achieved')} Hz achieved, "
                    f"{values.get('missed_ticks_total')} missed of "
                    f"{values.get('ticks_total')} ticks, tick lateness p99 "
-                   f"{values.get('lateness_p99_us_total')} us, logger: {values.get('logger')}"
-                   + (f", input underruns {values['input_underruns']} (up to "
-                      f"{values.get('input_underrun_max_ms')} ms late; "
-                      f"{values.get('input_waited')} instants published late, the latest "
-                      f"by {values.get('input_wait_max_ms')} ms)"
-                      if 'input_underruns' in values else ''))
+                   f"{values.get('lateness_p99_us_total')} us, logger: {values.get('logger')}")
+        if 'input_underruns' in values:
+            print_line(_input_line(values))
     if summary.count == 0:
         print('demo: no airloads were received', file=sys.stderr)
         return 1
@@ -154,6 +152,23 @@ def run_demo(duration_s, mcap_path, print_line=print, inputs='joint_states'):
                                                           time_origin_ns=origin_ns),
                           log_file, print_line, stopped_ns)
     return status
+
+
+def _input_line(values):
+    """The stamped input path's figures: on-time share, extrapolation, latency budget."""
+    published = int(values.get('published_total', 0) or 0)
+    late = int(values.get('input_waited', 0) or 0)
+    on_time = 100.0 * (published - late) / published if published else float('nan')
+    return (f'inputs: {on_time:.1f} % of {published} loads on time, '
+            f"{values.get('input_underruns')} underruns, "
+            f"{values.get('input_extrapolated', 'n/a')} instants extrapolated (up to "
+            f"{values.get('extrapolation_max_ms', 'n/a')} ms past the newest sample, "
+            f"{values.get('input_extrapolated_beyond_limit', 'n/a')} past the limit), "
+            f"{values.get('corrections', 'n/a')} corrections; sample latency p50 "
+            f"{values.get('input_latency_p50_ms_total')} ms, p99 "
+            f"{values.get('input_latency_p99_ms_total')} ms, p99.9 "
+            f"{values.get('input_latency_p999_ms_total')} ms, "
+            f"{values.get('input_later_than_delay_percent_total')} % later than input_delay")
 
 
 def _compare_with_offline(summary, motion, log_file, print_line, stopped_ns):
