@@ -102,3 +102,39 @@ def test_parameters_raise_only_parameter_error(chord, speed_of_sound, kr, x_ac, 
     low, high = params.mach_range
     assert 0.001 <= low < high <= 1.0
     assert AirfoilParams.from_dict(params.to_dict()) == params
+
+
+@FUZZ
+@given(params=PARAMS, samples=st.lists(st.tuples(st.floats(1e-5, 0.05), ALPHA, Q, MACH),
+                                       min_size=2, max_size=60),
+       given_rates=st.booleans())
+def test_cubic_simulate_in_range_gives_finite_loads(params, samples, given_rates):
+    dt, alpha, q, mach = (np.array(column) for column in zip(*samples))
+    t = np.cumsum(dt)
+    if np.any(np.diff(t) <= 0) or any(params.mach_error(m) for m in mach):
+        return                                     # rounding made two instants equal
+    rates = {'alpha_dot': np.gradient(alpha, t), 'q_dot': np.gradient(q, t)} if (
+        given_rates and t.size > 1) else {}
+    loads = simulate(params, t, alpha, q, mach, hold='cubic', **rates)
+    for name, values in loads._asdict().items():
+        assert np.all(np.isfinite(values)), name
+
+
+@FUZZ
+@given(steps=st.lists(st.tuples(ALPHA, Q, MACH, ANY_FLOAT, ANY_FLOAT), min_size=1,
+                      max_size=30))
+def test_cubic_step_on_any_rates_raises_only_model_input_error(steps):
+    model = Model(AirfoilParams(), 1e-3)
+    previous, plausible = (0.0, 0.0), True
+    for alpha, q, mach, alpha_dot, q_dot in steps:
+        before = model.state
+        try:
+            out = model.step(alpha, q, mach, start_rates=previous, end_rates=(alpha_dot, q_dot))
+        except ModelInputError:
+            assert model.state == before           # a rejected sample changes nothing
+            continue
+        # the lags keep what absurd rates did to them: finite loads only while none came
+        plausible = plausible and all(abs(rate) < 1e6 for rate in previous + (alpha_dot, q_dot))
+        if plausible:
+            assert all(math.isfinite(value) for value in out)
+        previous = (alpha_dot, q_dot)
