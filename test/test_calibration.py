@@ -321,3 +321,31 @@ def test_a_short_rerun_of_the_shipped_calibration_stays_at_the_shipped_constants
         assert result.constants[name] == pytest.approx(getattr(stall, name),
                                                        abs=0.01 * (high - low)), name
     assert record['cost'] * 0.99 <= result.cost <= record['cost'] * (1 + 1e-9)
+
+
+def test_bag_loader_reads_a_balance_wrench_as_coefficients(tmp_path):
+    # A bag of this project: the airloads node's own wrench topic stands in for the rig's
+    # balance (WrenchStamped, density and span from the logged node parameters). The
+    # frame's loads are then the model's: the model run on the frame's motion returns them.
+    from rig import Rig
+    path = tmp_path / 'rig.mcap'
+    rig = Rig(stall_table=str(SHIPPED), mcap_path=str(path), density=1.2, span=0.5)
+    try:
+        rate = rig.node.config.rate_hz
+        stall = rig.node.config.stall
+        speed = 0.3 * rig.node.config.airfoil.speed_of_sound
+        omega = 2 * 0.1 * speed / rig.node.config.airfoil.chord
+        for n in range(200):
+            phase = omega * n / rate
+            rig.send(alpha=math.radians(12 + 10 * math.sin(phase)),
+                     q=math.radians(10) * omega * math.cos(phase) * 0.61 / speed, mach=0.3)
+            rig.tick()
+    finally:
+        rig.close()
+    frame = cal.load_bag(path, '/wrench')
+    assert frame.lift == 'cn' and frame.series['lift'][0].size >= 150
+    assert np.ptp(frame.series['lift'][1]) > 0.5              # through stall and back
+    errors = cal.frame_errors(frame, stall)
+    assert errors['lift'] < 1e-9 and errors['cm'] < 1e-9
+    with pytest.raises(cal.CalibrationError, match=r'rig\.mcap: no /balance messages'):
+        cal.load_bag(path, '/balance')

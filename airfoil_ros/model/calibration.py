@@ -15,7 +15,10 @@ phase [deg] or the time [s]. Loaders:
   ``cl`` or ``cn``, ``cm`` and optionally ``cd`` and ``mach``; one row per sample,
   t strictly increasing. The model starts in equilibrium with the first sample and
   is compared with every row.
-- ``load_frame(path)`` picks one by the file's content.
+- ``load_frame(path)`` picks one of these two by the file's content.
+- ``load_bag(path, topic)``: a bag of this project whose recorded inputs drove a rig
+  with a force balance (a ``WrenchStamped`` topic, or a ``JointState`` with ``cn``,
+  ``cm``); the only loader that needs rclpy.
 
 ``calibrate`` fits named constants of ``StallParams`` (``CONSTANT_NAMES``) by bounded
 nonlinear least squares (``scipy.optimize.least_squares``, trust-region reflective)
@@ -40,8 +43,8 @@ import numpy as np
 
 __all__ = ['Calibration', 'CalibrationError', 'CrossValidation', 'DEFAULT_BOUNDS',
            'DEFAULT_FREE', 'DEFAULT_WEIGHTS', 'Frame', 'Sinusoid', 'calibrate',
-           'cross_validate', 'frame_errors', 'frame_curves', 'load_frame', 'load_mcalister',
-           'load_timeseries', 'reaches_stall']
+           'cross_validate', 'frame_errors', 'frame_curves', 'load_bag', 'load_frame',
+           'load_mcalister', 'load_timeseries', 'reaches_stall']
 
 # The constants fitted when none are named: the five time-like constants of issue 9.
 DEFAULT_FREE = ('t_p', 't_f', 't_v', 't_vl', 'delta_alpha1_deg')
@@ -101,6 +104,9 @@ class Frame:
         None for a sampled motion (``t``, ``alpha``).
     t, alpha : ndarray or None
         Sampled motion: time [s] and angle [rad].
+    q : ndarray or None
+        Sampled motion: q = alpha_dot c / V [-] at ``t`` when recorded (a bag); None:
+        from a finite difference of alpha.
     source : str
         Where it comes from (the file's first line, or the path).
     """
@@ -115,6 +121,7 @@ class Frame:
     t: Optional[np.ndarray] = None
     alpha: Optional[np.ndarray] = None
     source: str = ''
+    q: Optional[np.ndarray] = None
 
     @property
     def alpha_max_deg(self):
@@ -298,6 +305,68 @@ def _checked(frame, path):
     return frame
 
 
+def load_bag(path, topic, density=None, span=None, namespace=None):
+    """Read a bag of this project whose inputs drove a rig with a force balance.
+
+    The motion is the run's per-tick inputs (alpha, q, Mach at each tick, the
+    ``airloads`` record), its chord and speed of sound the logged airfoil's. ``topic``
+    holds the measured loads: a ``geometry_msgs/msg/WrenchStamped`` in the airfoil frame
+    of ``model/loads.py`` (force.z = q_dyn c b C_N, torque.y = -q_dyn c^2 b C_M, with
+    ``density`` [kg/m^3] and ``span`` [m], by default the node's logged ones), or a
+    ``sensor_msgs/msg/JointState`` with positions named ``cn`` and ``cm``. The time of a
+    load is its header stamp; loads outside the run's ticks are left out. Needs rclpy.
+    """
+    import json
+    from airfoil_ros.bag.reader import read_messages
+    from airfoil_ros.bag.replay import node_parameters, read_recording
+    path = Path(path)
+    recording = read_recording(path, namespace)
+    config = recording.configs[0][1]
+    airfoil = json.loads(config['airfoil_params'])
+    chord, sound = float(airfoil['chord']), float(airfoil['speed_of_sound'])
+    # the instants the logged steps belong to (header stamps; older logs: tick times)
+    ticks = recording.stamps_ns if recording.loads_stamps_ns is None else (
+        recording.loads_stamps_ns)
+    t = (ticks - ticks[0]) * 1e-9
+    alpha, q, mach = (recording.values[:, i] for i in range(3))
+    stamps, rows = [], []
+    for _, _, message in read_messages(path, [topic]):
+        stamp = message.header.stamp.sec * 1_000_000_000 + message.header.stamp.nanosec
+        if hasattr(message, 'wrench'):
+            w = message.wrench
+            rows.append(('wrench', w.force.z, w.torque.y))
+        elif 'cn' in message.name and 'cm' in message.name:
+            rows.append(('coefficients', message.position[list(message.name).index('cn')],
+                         message.position[list(message.name).index('cm')]))
+        else:
+            raise CalibrationError(f'{path}: {topic} is neither a WrenchStamped nor a '
+                                   f'JointState with cn and cm (names {list(message.name)})')
+        stamps.append(stamp)
+    if not rows:
+        raise CalibrationError(f'{path}: no {topic} messages')
+    x = (np.array(stamps) - ticks[0]) * 1e-9
+    inside = (x >= t[0]) & (x <= t[-1])
+    kind = rows[0][0]
+    first, second = (np.array([r[i] for r in rows])[inside] for i in (1, 2))
+    x = x[inside]
+    if x.size < 3:
+        raise CalibrationError(f'{path}: {topic} has {x.size} messages within the run')
+    if kind == 'wrench':
+        parameters = node_parameters(config)
+        density = parameters['density'] if density is None else density
+        span = parameters['span'] if span is None else span
+        if not (density > 0.0 and span > 0.0):
+            raise CalibrationError(f'{path}: density = {density} and span = {span} must be '
+                                   '> 0 to turn the wrench into coefficients')
+        force = 0.5 * density * (np.interp(x, t, mach) * sound) ** 2 * chord * span
+        first, second = first / force, -second / (force * chord)
+    order = np.argsort(x, kind='stable')
+    series = {'lift': (x[order], first[order]), 'cm': (x[order], second[order])}
+    name = path.stem if path.suffix else path.name
+    return _checked(Frame(name, mach, chord, sound, 'cn', series, t=t, alpha=alpha,
+                          source=f'{path} ({topic})', q=q), path)
+
+
 def load_frame(path):
     """Read a frame file: a McAlister frame or a time-series CSV (by its content)."""
     if _CONDITIONS.search(_read(path)):
@@ -318,7 +387,9 @@ def _motion(frame, sampling):
     """(t, alpha, q, mach, compare) for the frame; compare maps model values to data x."""
     if frame.motion is None:
         speed = np.asarray(frame.mach) * frame.speed_of_sound
-        q = np.gradient(frame.alpha, frame.t) * frame.chord / speed
+        q = frame.q
+        if q is None:
+            q = np.gradient(frame.alpha, frame.t) * frame.chord / speed
         t = frame.t
 
         def compare(values, x):
