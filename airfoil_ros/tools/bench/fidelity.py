@@ -17,34 +17,30 @@ from airfoil_ros.tools.bench.machine import finish_bare_loop, start_bare_loop
 from airfoil_ros.tools.bench.node import run_node
 import numpy as np
 
-# Fidelity cases: label -> (motion_node output, airloads_node arguments)
+# Fidelity cases: label -> (motion_node output, airloads_node arguments). The node's
+# defaults in the stamped modes: input_delay 2 ms, underrun_policy extrapolate,
+# interpolation hermite (with the model's cubic hold).
+_HOLD = ['-p', 'underrun_policy:=hold', '-p', 'interpolation:=linear']
+_WAIT = ['-p', 'underrun_policy:=wait']
 FIDELITY_MODES = {
     'topics': ('topics', ['-p', 'input_mode:=topics']),
     'topics q=derivative': ('topics', ['-p', 'input_mode:=topics',
                                        '-p', 'q_source:=derivative']),
-    'stamped delay 0': ('stamped', ['-p', 'input_mode:=stamped', '-p', 'input_delay:=0.0']),
-    'stamped delay 2ms': ('stamped', ['-p', 'input_mode:=stamped',
-                                      '-p', 'input_delay:=0.002']),
-    'joint_states 2ms': ('joint_states', ['-p', 'input_mode:=joint_states',
-                                          '-p', 'input_delay:=0.002']),
-    'stamped 2ms wait': ('stamped', ['-p', 'input_mode:=stamped', '-p', 'input_delay:=0.002',
-                                     '-p', 'underrun_policy:=wait']),
-    'joint_states 2ms wait': ('joint_states', ['-p', 'input_mode:=joint_states',
-                                               '-p', 'input_delay:=0.002',
-                                               '-p', 'underrun_policy:=wait']),
-    'stamped 2ms wait cubic': ('stamped', ['-p', 'input_mode:=stamped', '-p', 'input_delay:=0.002',
-                                           '-p', 'underrun_policy:=wait',
-                                           '-p', 'interpolation:=hermite']),
-    'joint_states 2ms wait cubic': ('joint_states', ['-p', 'input_mode:=joint_states',
-                                                     '-p', 'input_delay:=0.002',
-                                                     '-p', 'underrun_policy:=wait',
-                                                     '-p', 'interpolation:=hermite']),
+    'stamped delay 0 hold': ('stamped', ['-p', 'input_mode:=stamped', '-p', 'input_delay:=0.0',
+                                         *_HOLD]),
+    'stamped 2ms hold': ('stamped', ['-p', 'input_mode:=stamped', *_HOLD]),
+    'joint_states 2ms hold': ('joint_states', ['-p', 'input_mode:=joint_states', *_HOLD]),
+    'stamped 2ms wait': ('stamped', ['-p', 'input_mode:=stamped', *_WAIT]),
+    'joint_states 2ms wait': ('joint_states', ['-p', 'input_mode:=joint_states', *_WAIT]),
+    'stamped defaults': ('stamped', ['-p', 'input_mode:=stamped']),
+    'joint_states defaults': ('joint_states', ['-p', 'input_mode:=joint_states']),
 }
 FIDELITY_HEADER = (
     f"  {'case':27s} {'node':>5s} {'motion':>6s} | {'C_N rms':>15s} {'C_N max':>15s} | "
     f"{'C_M rms':>15s} {'C_M max':>15s} | {'underruns':>9s} {'outside':>7s} {'stalls':>6s} "
     f"{'lost':>4s} "
     f"{'late':>5s} {'wait ms':>7s} {'age ms':>6s} {'missed':>6s} {'gap ms':>6s} | "
+    f"{'extrap':>6s} {'beyond':>6s} {'corr':>5s} {'p99.9 ms':>8s} {'> delay':>7s} | "
     f"{'outside stalls: C_N rms, max, C_M rms, max':>44s}\n"
     '  (errors as % of amplitude against the converged solution of the commanded motion '
     "at the loads' stamps: live / offline = simulate at the node's instants on exact "
@@ -53,13 +49,16 @@ FIDELITY_HEADER = (
     "stall longer than the delay of a bare 1 kHz loop run beside (the machine's floor) "
     "within the delay of the instant; stalls: the floor's stalls longer than the delay (1 "
     'ms with no delay); lost: samples sent but not received (gaps in the received stamps); '
-    'late, wait: with '
-    'underrun_policy wait, the instants stepped (and published) late and the longest wait; '
+    'late: instants published later than input_delay after their stamp (from the log: '
+    'tick time - stamp); wait: with underrun_policy wait, the longest wait; '
     'missed: ticks the node missed; gap: the longest time between two received '
     'input samples, a stall of the sender, the transport or the VM; outside stalls: live '
     'errors without the loads near samples that arrived later than the delay after their '
     'stamp (topics: input gaps longer than two sample periods), up to 0.1 s after their '
-    'arrival, and the share of loads kept)')
+    'arrival, and the share of loads kept; extrap, beyond, corr: with underrun_policy '
+    'extrapolate, the instants stepped on extrapolated inputs, those further than '
+    'extrapolation_limit past the newest sample (held), the corrections; p99.9, > delay: '
+    "the samples' latency (receive - stamp) p99.9 and the share later than input_delay)")
 
 
 def fidelity_case(mode, node_rate, motion_rate, duration_s, extra_args=()):
@@ -145,6 +144,9 @@ def fidelity_case(mode, node_rate, motion_rate, duration_s, extra_args=()):
                          dict.fromkeys(fidelity.LOADS, (math.nan, math.nan)))
     # Missed ticks of the compared span, from the gaps between the logged ticks.
     # (wait: several steps of one tick share its log time).
+    published_late = loads.log_ns[keep] - loads.stamp_ns[keep] > delay_ns
+    values['published_late'] = int(np.count_nonzero(published_late)) if (
+        inputs.stamp_ns is not None) else 'n/a'
     ticks = np.unique(loads.log_ns[keep])
     values['missed_compared'] = int(np.sum(np.diff(ticks) // round(1e9 / node_rate) - 1))
     return (fidelity.errors_percent(live, reference), fidelity.errors_percent(
@@ -221,9 +223,12 @@ def correction_cost_us(instants=20, repeats=200):
 
 
 def _delay_ns(node_args):
+    """The input delay a node started with ``node_args`` runs with [ns] (its default else)."""
+    from airfoil_ros.nodes.parameters import defaults
     # The last assignment wins, as for the node.
     delays = [argument for argument in node_args if argument.startswith('input_delay:=')]
-    return round(float(delays[-1].split(':=')[1]) * 1e9) if delays else 0
+    seconds = float(delays[-1].split(':=')[1]) if delays else defaults()['input_delay']
+    return round(seconds * 1e9)
 
 
 def run_fidelity_benchmarks(node_rates, motion_rates, duration_s, modes=None,
@@ -257,14 +262,19 @@ def run_fidelity_benchmarks(node_rates, motion_rates, duration_s, modes=None,
                     ' '.join(f'{live[name][i]:6.3f} / {offline[name][i]:6.3f}'
                              for i in (0, 1)) for name in ('cn', 'cm'))
                 underruns = values.get('input_underruns', 'n/a')
-                late = values.get('input_waited', 'n/a')
+                late = str(values.get('published_late', 'n/a'))
                 wait = values.get('input_wait_max_ms', 'n/a')
+                extrapolation = ' '.join(
+                    f'{str(values.get(key, "n/a")):>{width}s}' for key, width in (
+                        ('input_extrapolated', 6), ('input_extrapolated_beyond_limit', 6),
+                        ('corrections', 5), ('input_latency_p999_ms_total', 8),
+                        ('input_later_than_delay_percent_total', 7)))
                 age = values.get('input_age_mean_ms', 'n/a')
                 outside = str(values.get('underruns_outside', 'n/a'))
                 print_line(f'  {mode:27s} {node_rate:5.0f} {motion_rate:6.0f} | {cells} | '
                            f"{underruns:>9s} {outside:>7s} {values['floor_stalls']:6d} "
                            f"{str(values.get('samples_lost', 'n/a')):>4s} "
                            f"{late:>5s} {wait:>7s} {age:>6s} {values['missed_compared']:6d} "
-                           f"{values['input_gap_max_ms']:6.1f} | " + ' '.join(
+                           f"{values['input_gap_max_ms']:6.1f} | {extrapolation} | " + ' '.join(
                                f"{values['outside'][name][i]:6.3f}" for name in ('cn', 'cm')
                                for i in (0, 1)) + f" ({100 * values['outside_share']:.0f} %)")
