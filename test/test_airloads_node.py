@@ -474,3 +474,19 @@ def test_a_sender_that_stops_is_extrapolated_then_held_with_a_warning(rig):
         r'no input for \d+ ms: \d+ instants further than extrapolation_limit',
         status.message), status.message
     assert float(values['extrapolation_max_ms']) >= 199.0
+
+
+@pytest.mark.parametrize('rig', [{'input_mode': 'joint_states', 'mach': MACH}], indirect=True)
+def test_defect17_04_a_joint_angle_beyond_alpha_limit_is_rejected(rig):
+    # theta = 100 rad gives alpha = 100 rad: refused at receive like NaN (today: published,
+    # C_N 684); the valid samples around it are stepped with alpha within the limit.
+    rig.set_clock(START_NS)
+    for k in range(1, 30):
+        tick = START_NS + k * 1_000_000
+        theta = 100.0 if k == 12 else 0.02 + 1e-4 * k
+        rig.send_sample('joint_states', tick - 1_000_000, ['pitch'], [theta], [0.1])
+        out = rig.tick(expect_output=k > 3)
+        if out is not None:
+            assert abs(out['alpha']) <= math.pi and abs(out['cn']) < 1.0
+    latch = rig.node._inputs.latches['joint_states']
+    assert latch.rejected == 1 and latch.received == 28

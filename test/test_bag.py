@@ -673,3 +673,30 @@ def test_defect17_09_replay_of_a_cut_log_with_the_wrench_logged(tmp_path):
     inside = _wrench_log(tmp_path / 'inside.mcap', [START_NS + 5 * 1_000_000 + 1])
     with pytest.raises(ValueError, match='has no airloads tick'):
         compare(inside)
+
+
+def test_defect17_11_a_parameter_change_does_not_log_the_stall_table_again(tmp_path):
+    # The stall model's table is stored once (the run's first record); each parameter
+    # change logs a record that refers to it, and the replay takes it from there.
+    table = Path(__file__).resolve().parent.parent / 'config' / 'airfoils' / 'naca0012.yaml'
+    path = tmp_path / 'stall.mcap'
+    rig = Rig(stall_table=str(table), mcap_path=str(path))
+    try:
+        for k in range(60):
+            rig.send(alpha=math.radians(12 + 8 * math.sin(0.1 * k)), q=0.0, mach=0.3)
+            rig.tick()
+            if k % 20 == 10:
+                assert rig.node.set_parameters([Parameter('density', value=1.0 + k)])[
+                    0].successful
+    finally:
+        rig.close()
+    records = [data for name, data in read_metadata(path) if name == 'airfoil_ros']
+    assert len(records) == 4
+    first, *changes = records
+    assert len(first['stall_params']) > 2000                      # the table, whole
+    for record in changes:
+        assert 'stall_params' not in record and record['stall_params_from_tick_ns'] == '0'
+        assert sum(len(value) for value in record.values()) < len(first['stall_params'])
+    _, _, errors = compare(path)
+    for name, (largest, _) in errors.items():
+        assert largest <= 1e-12, (name, largest)
