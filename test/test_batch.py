@@ -97,11 +97,14 @@ def test_simulate_sections_equals_simulate_of_each_section():
     params = unequal_params()
     alpha, q, mach = section_inputs(300)
     t = np.arange(300) * DT
-    for hold in ('linear', 'cubic'):
-        loads = simulate_sections(params, t, alpha, q, mach[0], hold=hold)
+    alpha_dot = np.gradient(alpha, DT, axis=0)
+    for hold, rates in (('linear', {}), ('cubic', {}), ('cubic', {'alpha_dot': alpha_dot})):
+        loads = simulate_sections(params, t, alpha, q, mach[0], hold=hold, **rates)
         assert loads.cn.shape == (300, N)
         for index, p in enumerate(params):
-            want = simulate(p, t, alpha[:, index], q[:, index], mach[0, index], hold=hold)
+            given = {name: value[:, index] for name, value in rates.items()}
+            want = simulate(p, t, alpha[:, index], q[:, index], mach[0, index], hold=hold,
+                            **given)
             np.testing.assert_allclose(loads.cm[:, index], want.cm, rtol=1e-13, atol=1e-15)
 
 
@@ -170,3 +173,20 @@ def test_bad_sections_are_refused():
         section_params([AirfoilParams(), 3])
     with pytest.raises(ParameterError, match=r'pitch_axes\[1\] = 1.5 is outside \[0, 1\]'):
         BatchModel(AirfoilParams(), DT, pitch_axes=[0.25, 1.5])
+
+
+def test_sections_at_the_mach_floor_equal_their_models():
+    """The 1/M impulsive terms cancel at low Mach: the batch forms v - z first, as Model."""
+    mach = np.array([0.001, 0.002, 0.01, 0.05, 0.3, 0.9])
+    chords = np.linspace(0.2, 0.5, mach.size)
+    batch = BatchModel(AirfoilParams(), DT, chords=chords)
+    models = [Model(AirfoilParams(chord=float(c)), DT) for c in chords]
+    for step in range(1500):
+        alpha = 0.05 + 0.05 * np.sin(0.01 * step + np.arange(mach.size))
+        q = 0.001 * np.cos(0.01 * step + np.arange(mach.size))
+        got = batch.step(alpha, q, mach)
+        for index, model in enumerate(models):
+            want = model.step(alpha[index], q[index], mach[index])
+            for name, value in zip(('cn', 'cm', 'cc', 'cd'), want):
+                assert getattr(got, name)[index] == pytest.approx(value, rel=1e-13,
+                                                                  abs=1e-13)

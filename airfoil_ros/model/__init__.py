@@ -11,4 +11,5 @@ from airfoil_ros.model.attached import (  # noqa: F401 (the package's public nam
     matrices, Model, ModelInputError, ModelState, nondimensional_pitch_rate, ParameterError,
     simulate, STATE_NAMES, theodorsen,
 )
+from airfoil_ros.model.batch import BatchModel, simulate_sections  # noqa: F401
 from airfoil_ros.model.kinematics import joint_inputs  # noqa: F401

@@ -100,8 +100,9 @@ def section_params(params: Union[AirfoilParams, Sequence[AirfoilParams]],
     return params
 
 
-# The lags that enter the outputs as (input - lag): the impulsive ones (attached.py).
-_IMPULSIVE = [2, 3, 4, 5, 7]
+# The lags that enter the outputs as themselves (the circulatory ones), not as
+# (input - lag) as the impulsive ones do (attached.py).
+_LAG_ITSELF = [0, 1, 6]
 
 
 def _drives(alpha, q):
@@ -270,12 +271,14 @@ class BatchModel:
         return self._weights
 
     def _output_coefficients(self, mach):
-        """(G, C_N_alpha) at the sections' Mach; G is (3, 16, N), cached while Mach holds.
+        """(G, C_N_alpha) at the sections' Mach; G is (3, 8, N), cached while Mach holds.
 
-        The output equations (``attached.lag_loads``) are linear in the lags z
-        and their driving inputs v (they hold ``v_i - z_i`` for the impulsive
-        states): ``(C_N, C_M, alpha_E) = sum_i G[:, i] (z, v)_i``, one
-        product-sum instead of a dozen operations on (N,) arrays.
+        The output equations (``attached.lag_loads``) are linear in
+        ``w = (z1, z2, v3 - z3, v4 - z4, v5 - z5, v6 - z6, z7, v8 - z8)`` (v the
+        driving inputs): ``(C_N, C_M, alpha_E) = sum_i G[:, i] w_i``, one
+        product-sum instead of a dozen operations on (N,) arrays. The differences
+        ``v_i - z_i`` are formed first, as ``Model`` does: their 1/M factors
+        would otherwise cancel in floating point at low Mach.
         """
         if mach is self._output_mach:
             return self._outputs
@@ -292,18 +295,15 @@ class BatchModel:
             cm_row = ((0.25 - x_ac) * cna * p.a1, (0.25 - x_ac) * cna * p.a2, zero, zero,
                       -p.a3 * inv_m, -p.a4 * inv_m, -cna / 16.0, -7.0 / 12.0 * inv_m)
             alpha_e_row = (p.a1, p.a2, zero, zero, zero, zero, zero, zero)
-            of_lag_state = np.array([cn_row, cm_row, alpha_e_row])           # (3, 8, N)
-            # the rows in (v_i - z_i): the lag with -G, its input with +G
-            of_input = np.zeros_like(of_lag_state)
-            of_input[:, _IMPULSIVE] = of_lag_state[:, _IMPULSIVE]
-            of_lag_state[:, _IMPULSIVE] *= -1.0
-            self._outputs = (np.concatenate((of_lag_state, of_input), axis=1), cna)
+            self._outputs = (np.array([cn_row, cm_row, alpha_e_row]), cna)
             self._output_key = key
         return self._outputs
 
     def _loads(self, z, drive, alpha, mach):
         gains, cn_alpha = self._output_coefficients(mach)
-        cn, cm, alpha_e = np.einsum('kin,in->kn', gains, np.concatenate((z, drive)))
+        w = drive - z
+        w[_LAG_ITSELF] = z[_LAG_ITSELF]
+        cn, cm, alpha_e = np.einsum('kin,in->kn', gains, w)
         cc = cn_alpha * alpha_e * alpha_e
         return Airloads(cn, cm, cc, cn * np.sin(alpha) - cc * np.cos(alpha))
 
@@ -401,7 +401,7 @@ class BatchModel:
 
 def simulate_sections(params, t, alpha, q, mach, initial: str = 'steady',
                       hold: str = 'linear', count: Optional[int] = None,
-                      chords=None) -> Airloads:
+                      chords=None, alpha_dot=None, q_dot=None) -> Airloads:
     """``simulate`` of each section over the same sample times; Airloads of (T, N).
 
     Parameters
@@ -414,7 +414,10 @@ def simulate_sections(params, t, alpha, q, mach, initial: str = 'steady',
         Per sample and section: a (T, N) array; an (N,) array is constant in
         time, a (T, 1) array the same for every section, a float both.
     initial, hold
-        As ``simulate``'s (rates from the samples for the cubic hold).
+        As ``simulate``'s.
+    alpha_dot, q_dot : array_like broadcastable to (T, N), optional
+        Rates for the cubic hold [rad/s, 1/s], as ``simulate``'s (default: from
+        the samples).
     """
     if hold not in HOLDS:
         raise ModelInputError(f'hold = {hold!r} is not one of {HOLDS}')
@@ -422,7 +425,11 @@ def simulate_sections(params, t, alpha, q, mach, initial: str = 'steady',
     t = np.asarray(t, dtype=float)
     shape = (t.size, len(sections))
     inputs = []
-    for name, value in (('alpha', alpha), ('q', q), ('mach', mach)):
+    for name, value in (('alpha', alpha), ('q', q), ('mach', mach), ('alpha_dot', alpha_dot),
+                        ('q_dot', q_dot)):
+        if value is None:
+            inputs.append(None)
+            continue
         try:
             inputs.append(np.broadcast_to(np.asarray(value, dtype=float), shape))
         except ValueError:
@@ -430,7 +437,9 @@ def simulate_sections(params, t, alpha, q, mach, initial: str = 'steady',
                                   f'broadcastable to (samples, sections) = {shape}') from None
     out = np.empty((4,) + shape)
     for index, section in enumerate(sections):
-        loads = simulate(section, t, *(array[:, index] for array in inputs),
-                         initial=initial, hold=hold)
+        alpha_i, q_i, mach_i, alpha_dot_i, q_dot_i = (
+            None if array is None else array[:, index] for array in inputs)
+        loads = simulate(section, t, alpha_i, q_i, mach_i, initial=initial, hold=hold,
+                         alpha_dot=alpha_dot_i, q_dot=q_dot_i)
         out[:, :, index] = loads
     return Airloads(*out)
