@@ -50,6 +50,7 @@ class Recording:
     mode: str = 'topics'
     inputs: Dict[str, Columns] = field(default_factory=dict)   # stamped inputs, mach
     topic: str = '/airloads'
+    topics: Tuple[str, ...] = ()            # every topic of the bag
 
 
 def node_parameters(config):
@@ -124,7 +125,7 @@ def read_recording(path, namespace=None):
                        f'{len(AIRLOADS_FIELDS)} ({", ".join(AIRLOADS_FIELDS)})')
     inputs = {name[len(prefix):]: columns[name] for name in input_topics if name in columns}
     return Recording(loads.log_ns, loads.position, configs, resets, jumps, loads.stamp_ns,
-                     mode, inputs, topic)
+                     mode, inputs, topic, tuple(sorted(names)))
 
 
 def _airfoil(config):
@@ -296,6 +297,8 @@ def _wrench_error(path, recording, replayed):
     Mach number and the density, span and airfoil in force at that tick.
     """
     topic = recording.topic[:-len('airloads')] + 'wrench'
+    if topic not in recording.topics:       # no wrench logged: nothing to read
+        return None
     logged = [(message.header.stamp.sec * 1_000_000_000 + message.header.stamp.nanosec,
                message.wrench) for _, _, message in read_messages(path, [topic])]
     # A log cut mid-chunk may keep the wrench of a step whose airloads message was
