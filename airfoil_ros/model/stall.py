@@ -235,15 +235,22 @@ def _stalled(cn_prime, polar, margin=0.0):
 def _onset_margin(stall, cn_alpha, alpha0, alpha, q):
     """(S21) C_N_alpha times the onset delay while moving away from alpha0, else 0.
 
-    Floats or arrays (``cn_alpha``, ``alpha0`` arrays or floats with arrays alpha, q).
+    Arrays alpha, q (``cn_alpha``, ``alpha0`` arrays or floats); floats: the stepper's
+    ``_onset_margin_float``.
     """
     delays = stall.rate_delays
     if delays is None or delays[1] == 0.0:
         return 0.0
-    moving = q * (alpha - alpha0)
     amount = cn_alpha * delays[1] * np.minimum(abs(q) * (0.5 / stall.rate_saturation), 1.0)
-    return np.where(moving > 0.0, amount, 0.0) if np.ndim(moving) else (
-        float(amount) if moving > 0.0 else 0.0)
+    return np.where(q * (alpha - alpha0) > 0.0, amount, 0.0)
+
+
+def _onset_margin_float(stall, polar, alpha, q):
+    """(S21) ``_onset_margin`` for floats (the stepper)."""
+    delays = stall.rate_delays
+    if delays is None or delays[1] == 0.0 or not q * (alpha - polar.alpha0) > 0.0:
+        return 0.0
+    return polar.cn_alpha * delays[1] * min(abs(q) * (0.5 / stall.rate_saturation), 1.0)
 
 
 def _circulatory(params, z, polar):
@@ -472,8 +479,8 @@ class StallModel:
         restored = self._attached.state
         polar = self.stall.table.at_mach(restored.mach)
         self._lags = lags
-        self._stalled = _stalled(lags[0], polar, _onset_margin(
-            self.stall, polar.cn_alpha, polar.alpha0, restored.alpha, restored.q))
+        self._stalled = _stalled(lags[0], polar, _onset_margin_float(
+            self.stall, polar, restored.alpha, restored.q))
         self._drives = self._drives_at(restored.z, restored.alpha, restored.q, restored.mach,
                                        polar, lags)[0]
 
@@ -537,10 +544,9 @@ class StallModel:
         attached = _attached_terms(self.params, z, alpha, q, inv_m, polar)
         cn_c = attached[1]
         cn_p = cn_c + attached[2]                                              # (S3)
+        margin = _onset_margin_float(self.stall, polar, alpha, q)              # (S21)
         if previous is None:
-            lags = _initial_stall_lags(self.initial, cn_p, polar, self.stall.t_vl,
-                                       _onset_margin(self.stall, polar.cn_alpha,
-                                                     polar.alpha0, alpha, q))
+            lags = _initial_stall_lags(self.initial, cn_p, polar, self.stall.t_vl, margin)
             drives, statics = self._drives_at(z, alpha, q, mach, polar, lags)
             if self.initial == 'steady':
                 lags = lags[:4] + (drives[3],)      # f_m in equilibrium with its input
@@ -564,7 +570,6 @@ class StallModel:
             f_static, dcn, dcm = _separation_input_float(
                 st, polar, cn_prime / polar.cn_alpha + polar.alpha0, alpha, q)   # (S5), (S20)
             f_lagged = e_f * f_lagged0 + p_f * f_static0 + q_f * f_static     # (S6)
-            margin = _onset_margin(st, polar.cn_alpha, polar.alpha0, alpha, q)  # (S21)
             stalled = _stalled(cn_prime, polar, margin)                        # (S11)
             tau_v = tau_v0 + w_mid * h if stalled else 0.0
             root = math.sqrt(f_lagged)
@@ -577,8 +582,7 @@ class StallModel:
             f_moment = e_m * f_moment0 + p_m * f_drive0 + q_m * f_drive      # (S19)
             lags = (cn_prime, f_lagged, cn_vortex, tau_v, f_moment)
             drives, statics = (cn_p, f_static, c_v, f_drive), (dcn, dcm)
-        stalled = _stalled(lags[0], polar, _onset_margin(self.stall, polar.cn_alpha,
-                                                         polar.alpha0, alpha, q))
+        stalled = _stalled(lags[0], polar, margin)
         if stalled and not self._stalled and previous is not None:
             self.onsets += 1
         self._stalled = stalled
@@ -750,8 +754,7 @@ def simulate_stall(params, stall, t, alpha, q, mach, initial='steady', states=Fa
         cn_p = cn_c + attached[2]
         if carry is None:
             polar = table.at_mach(float(mach_samples[0]))
-            margin0 = _onset_margin(stall, polar.cn_alpha, polar.alpha0, float(a[0]),
-                                    float(qs[0]))
+            margin0 = _onset_margin_float(stall, polar, float(a[0]), float(qs[0]))
             lags0 = _initial_stall_lags(initial, float(cn_p[0]), polar, stall.t_vl, margin0)
             cn_prime, f_lagged, cn_vortex, tau_v, _ = (np.array([x]) for x in lags0)
             f_static, dcn, dcm = _separation_input(stall, table, cn_prime / s.cn_alpha
