@@ -44,6 +44,11 @@ while stalled and resets to 0 when not; the vortex is fed (its lift follows the
 increments of C_V, [LB eq. 26]) only while stalled and tau_v < T_vl. T_f and T_v
 switch by OpenFAST's factors (S18), and f_m's by [LC]'s (S19), decided from the
 state at each step's start.
+
+Refinements fitted on NASA's frames (issue 16, off at their zero defaults): (S20)
+f' read at alpha_f shifted by pitch-rate delays of reattachment and separation, (S21)
+the critical C_N raised with the pitch rate. Both depend on the inputs (alpha, q) at
+the same instant only, so the chain and its exact steps are unchanged.
 """
 
 from dataclasses import dataclass, fields
