@@ -1,0 +1,468 @@
+# Copyright 2026 airfoil_ros developers
+# SPDX-License-Identifier: Apache-2.0
+"""A wing of N sections in one node (strip theory): geometry, inputs, outputs, wrench.
+
+No ROS import. The airloads node with ``sections`` steps every section together
+(``model.batch.BatchModel``); this module holds what is not the model:
+
+- ``WingConfig``: the validated section arrays (an error names the entry);
+- ``SectionInputs``: per-section input samples from one ``joint_states`` or
+  ``inputs`` message, interpolated at the tick's instant (all sections share one
+  sample stamp and one instant), turned into each section's (alpha, q) by
+  ``model.kinematics`` with its chord, pitch axis and twist, and clipped;
+- ``field_names`` / ``section_fields``: the ``<section>/<field>`` layout of the
+  ``airloads`` message (section-major: every field of the first section, then
+  of the next...);
+- ``wing_wrench``: the integrated wrench about the frame origin.
+
+==================  ======  ==================================================
+array (one a        unit    meaning
+section)
+==================  ======  ==================================================
+names               -       section names, unique, no ``/`` nor whitespace
+chords              m       chord c_i
+spans               m       span width b_i the section stands for (its strip)
+pitch_axes          -       pitch axis, fraction of the chord from the LE
+twists              rad     incidence added to the pitch of the section
+positions           m       spanwise station y_i of its quarter chord
+pitch_joints        -       ``joint_states``: the section's pitch joint
+plunge_joints       -       ``joint_states``: its plunge joint ('' = none)
+==================  ======  ==================================================
+
+Wing frame (``airfoil``, REP 103): the y axis is the line of the sections'
+quarter chords, x along the chord of a section of zero twist toward the leading
+edge, z up. Section i sits at (0, y_i, 0) with its chord turned nose up by its
+twist tau_i (a rotation about -y); its loads (``model.loads``, in its own chord
+frame) are turned into the wing frame and summed with their lever arms:
+
+    F_x = sum (X_i cos tau_i - Z_i sin tau_i)       X_i = q_i c_i b_i C_C,i
+    F_z = sum (X_i sin tau_i + Z_i cos tau_i)       Z_i = q_i c_i b_i C_N,i
+    T_x = sum y_i F_z,i,   T_y = sum -q_i c_i^2 b_i C_M,i,   T_z = -sum y_i F_x,i
+
+(r x F with r = (0, y, 0); q_i = 1/2 rho (M_i a)^2). The elastic pitch of a
+section (its own joint) is not turned: small angles, as the model's own
+linearisation.
+"""
+
+from dataclasses import asdict, dataclass, fields
+from functools import cached_property
+import math
+from typing import Optional, Tuple
+
+from airfoil_ros.inputs import hermite, InputError, linear
+from airfoil_ros.model import ParameterError
+from airfoil_ros.model.loads import dynamic_pressure
+import numpy as np
+
+__all__ = ['WingConfig', 'WingError', 'SectionInputs', 'field_names', 'section_fields',
+           'wing_wrench', 'SECTION_LIMITS', 'MAX_SECTIONS', 'WRENCH_FIELDS']
+
+# The most sections a node steps (the message is 7 values a section; see doc/wing.md).
+MAX_SECTIONS = 10_000
+# (parameter, WingConfig field, low, high, unit, the shared single-section parameter)
+SECTION_LIMITS = (
+    ('section_chords', 'chords', 1e-3, 100.0, 'm', 'chord'),
+    ('section_spans', 'spans', 0.0, 1000.0, 'm', 'span'),
+    ('section_pitch_axes', 'pitch_axes', -10.0, 10.0, 'fraction of the chord', 'pitch_axis'),
+    ('section_twists', 'twists', -math.pi, math.pi, 'rad', None),
+    ('section_positions', 'positions', -1e4, 1e4, 'm', None),
+)
+SECTION_JOINTS = (('section_pitch_joints', 'pitch_joints', 'pitch_joint'),
+                  ('section_plunge_joints', 'plunge_joints', 'plunge_joint'))
+# The six values of a section's wrench (section_wrenches) and of the integrated one.
+WRENCH_FIELDS = ('force_x', 'force_y', 'force_z', 'torque_x', 'torque_y', 'torque_z')
+
+
+# The rows of a sample (in errors).
+_STAMPED_ROWS = ('alpha', 'mach', 'q')
+_JOINT_ROWS = ('pitch position', 'pitch velocity', 'plunge position', 'plunge velocity')
+
+
+class WingError(ParameterError):
+    """A section array entry that cannot be used (the message names the entry and limit)."""
+
+
+@dataclass(frozen=True)
+class WingConfig:
+    """The validated sections of a wing (see the module table; tuples, one entry a section).
+
+    Raises
+    ------
+    WingError
+        A length that is not the number of sections, a name repeated, empty or
+        holding ``/`` or whitespace, a value outside its range (NaN included), a
+        pitch joint name empty; the message names the entry, e.g.
+        ``section_chords[2] = -0.1 (section 'mid')``.
+    """
+
+    names: Tuple[str, ...]
+    chords: Tuple[float, ...]
+    spans: Tuple[float, ...]
+    pitch_axes: Tuple[float, ...]
+    twists: Tuple[float, ...]
+    positions: Tuple[float, ...]
+    pitch_joints: Tuple[str, ...]
+    plunge_joints: Tuple[str, ...]
+
+    def __post_init__(self):
+        names = tuple(self.names)
+        if not 1 <= len(names) <= MAX_SECTIONS:
+            raise WingError(f'sections has {len(names)} names: expected 1 to {MAX_SECTIONS}')
+        first = {}
+        for index, name in enumerate(names):
+            if not isinstance(name, str) or not name or '/' in name or any(
+                    c.isspace() for c in name):
+                raise WingError(f'sections[{index}] = {name!r}: a section name is a '
+                                'non-empty string without / or whitespace')
+            if name in first:
+                raise WingError(f'sections[{index}] = {name!r} repeats sections'
+                                f'[{first[name]}]: section names must be unique')
+            first[name] = index
+        object.__setattr__(self, 'names', names)
+        for parameter, attribute, low, high, unit, _ in SECTION_LIMITS:
+            values = self._checked_length(parameter, getattr(self, attribute))
+            for index, value in enumerate(values):
+                if isinstance(value, bool) or not isinstance(value, (int, float)) or not (
+                        low <= value <= high):
+                    raise WingError(f'{parameter}[{index}] = {value!r} (section '
+                                    f'{names[index]!r}): expected a number in '
+                                    f'[{low:g}, {high:g}] [{unit}]')
+            object.__setattr__(self, attribute, tuple(float(v) for v in values))
+        for parameter, attribute, _ in SECTION_JOINTS:
+            values = self._checked_length(parameter, getattr(self, attribute))
+            for index, value in enumerate(values):
+                if not isinstance(value, str) or (attribute == 'pitch_joints' and not value):
+                    raise WingError(f'{parameter}[{index}] = {value!r} (section '
+                                    f'{names[index]!r}): expected a joint name')
+            object.__setattr__(self, attribute, tuple(values))
+
+    def _checked_length(self, parameter, values):
+        values = tuple(values)
+        if len(values) != len(self.names):
+            raise WingError(f'{parameter} has {len(values)} entries for {len(self.names)} '
+                            'sections: give one a section (or none for the shared value)')
+        return values
+
+    @property
+    def count(self):
+        """Return the number of sections N."""
+        return len(self.names)
+
+    @cached_property
+    def arrays(self):
+        """Return the numeric arrays as float (N,) numpy arrays by field name (read-only)."""
+        built = {}
+        for _, attribute, *_ in SECTION_LIMITS:
+            built[attribute] = np.array(getattr(self, attribute), dtype=float)
+            built[attribute].setflags(write=False)
+        return built
+
+    def to_dict(self):
+        """Plain lists for the log (``from_dict`` reads them back, re-validated)."""
+        return {key: list(value) for key, value in asdict(self).items()}
+
+    @classmethod
+    def from_dict(cls, values):
+        """Rebuild (and re-validate) a logged WingConfig."""
+        names = {f.name for f in fields(cls)}
+        unknown, missing = set(values) - names, names - set(values)
+        if unknown or missing:
+            raise WingError(f'wing config: unknown {sorted(unknown)}, missing '
+                            f'{sorted(missing)}')
+        return cls(**values)
+
+    @classmethod
+    def from_parameters(cls, values):
+        """Build the wing of the node parameter values; None when ``sections`` is empty.
+
+        Each ``section_*`` array is empty (every section takes the shared
+        single-section parameter: ``chord``, ``span``, ``pitch_axis``,
+        ``pitch_joint``, ``plunge_joint``; twist and position 0) or has one entry
+        a section.
+        """
+        names = list(values['sections'])
+        if not names:
+            for parameter, *_ in SECTION_LIMITS + SECTION_JOINTS:
+                if len(values[parameter]):
+                    raise WingError(f'{parameter} has {len(values[parameter])} entries but '
+                                    'sections is empty (a single section): set sections, '
+                                    f'or leave {parameter} empty')
+            return None
+        arrays = {}
+        for parameter, attribute, *_, shared in SECTION_LIMITS:
+            given = list(values[parameter])
+            arrays[attribute] = given if given else [
+                values[shared] if shared else 0.0] * len(names)
+        for parameter, attribute, shared in SECTION_JOINTS:
+            given = list(values[parameter])
+            arrays[attribute] = given if given else [values[shared]] * len(names)
+        return cls(names=tuple(names), **arrays)
+
+
+def field_names(wing, fields_):
+    """Return the ``airloads`` names ``<section>/<field>``, section-major."""
+    return tuple(f'{section}/{name}' for section in wing.names for name in fields_)
+
+
+def section_fields(flat, count, field_count):
+    """Return the (field_count, N) values of one ``airloads`` position array (or (T, ...))."""
+    array = np.asarray(flat, dtype=float)
+    shape = array.shape[:-1]
+    return np.moveaxis(array.reshape(shape + (count, field_count)), -1, -2)
+
+
+def flat_values(values):
+    """Return the message layout (section-major, (F * N,)) of (F, N) section values."""
+    return np.ascontiguousarray(np.asarray(values, dtype=float).T).ravel()
+
+
+def wing_wrench(wing, cn, cc, cm, mach, speed_of_sound, density):
+    """Return the integrated wrench about the frame origin and each section's (wing frame).
+
+    Parameters
+    ----------
+    wing : WingConfig
+    cn, cc, cm : (N,) array_like
+        Each section's normal-force, chord-force and quarter-chord moment
+        coefficients [-].
+    mach : (N,) array_like or float
+        Mach number of each section [-].
+    speed_of_sound, density : float
+        a [m/s] and rho [kg/m^3].
+
+    Returns
+    -------
+    total : (6,) ndarray
+        force x, y, z [N], torque x, y, z [N m] (``WRENCH_FIELDS``), about the origin.
+    sections : (6, N) ndarray
+        Each section's force and torque about the origin (lever arm included).
+    """
+    arrays = wing.arrays
+    chord, span = arrays['chords'], arrays['spans']
+    twist, y = arrays['twists'], arrays['positions']
+    force = dynamic_pressure(density, np.asarray(mach, dtype=float), speed_of_sound) * (
+        chord * span)
+    chord_force, normal_force = force * np.asarray(cc), force * np.asarray(cn)
+    cos, sin = np.cos(twist), np.sin(twist)
+    sections = np.empty((6, wing.count))
+    sections[0] = chord_force * cos - normal_force * sin
+    sections[1] = 0.0
+    sections[2] = chord_force * sin + normal_force * cos
+    sections[3] = y * sections[2]
+    sections[4] = -force * chord * np.asarray(cm)
+    sections[5] = -y * sections[0]
+    return sections.sum(axis=1), sections
+
+
+class SectionInputs:
+    """Each section's inputs from one stamped message a sample (``AlignedInputs``' wing part).
+
+    Parameters
+    ----------
+    wing : WingConfig
+    speed_of_sound : float
+        a [m/s] (shared by the sections).
+    config : InputConfig
+        A stamped mode: ``stamped`` reads ``<section>/alpha``, ``<section>/mach``
+        and ``<section>/q`` (not with ``derivative_q``) from ``inputs``;
+        ``joint_states`` each section's pitch and plunge joint, with the node's
+        ``alpha_offset`` added to every section's twist.
+    mach_range : (float, float)
+        The Mach numbers a stamped sample may carry.
+
+    A sample is an ndarray: (3, N) alpha, mach, q (``stamped``; q NaN with
+    ``derivative_q``) or (4, N) theta, theta_dot, h, h_dot (``joint_states``;
+    velocities NaN where the message has none).
+    """
+
+    def __init__(self, wing, speed_of_sound, config, mach_range=(0.0, 1.0)):
+        self.wing = wing
+        self.chords = wing.arrays['chords']
+        self.pitch_axes = wing.arrays['pitch_axes']
+        self.speed_of_sound = float(speed_of_sound)
+        self.mach_range = mach_range
+        self._names = None              # the last message's names and their picks
+        self._picks = None
+        self.configure(config)
+
+    def configure(self, config):
+        """Take a new input configuration (limits, alpha_offset; same mode)."""
+        self.config = config
+        self.offsets = self.wing.arrays['twists'] + config.alpha_offset
+
+    # --- one message to one sample ------------------------------------------------------
+
+    def sample(self, names, positions, velocities, mach=None):
+        """Parse one message into the sample array; raise InputError naming the entry.
+
+        ``mach``: ``joint_states``, the Mach number the sample's own alpha and q
+        are checked at (None: not checked).
+        """
+        picks, velocity = self._picks_of(names, len(positions), len(velocities))
+        positions = np.asarray(positions, dtype=float)
+        if self.config.mode == 'stamped':
+            alpha, mach_, q = (positions[index] if index is not None else
+                               np.full(self.wing.count, math.nan) for index in picks)
+            sample = np.array((alpha, mach_, q))
+            self._check_finite(sample[:2] if self.config.derivative_q else sample,
+                               _STAMPED_ROWS)
+            low, high = self.mach_range
+            self._check_range('mach', mach_, low, high)
+            self._check_limits(alpha, None if self.config.derivative_q else q)
+            return sample
+        velocities = np.asarray(velocities, dtype=float)
+        pitch, plunge, has_plunge = picks
+        sample = np.zeros((4, self.wing.count))
+        sample[0] = positions[pitch]
+        sample[1] = velocities[pitch] if velocity else math.nan
+        sample[2] = np.where(has_plunge, positions[plunge], 0.0)
+        sample[3] = np.where(has_plunge, velocities[plunge], 0.0) if velocity else math.nan
+        self._check_finite(sample if velocity else sample[::2],
+                           _JOINT_ROWS if velocity else _JOINT_ROWS[::2])
+        if mach:
+            self._check_limits(*self.kinematics(sample[0], np.nan_to_num(sample[1]),
+                                                np.nan_to_num(sample[3]), mach))
+        return sample
+
+    def _picks_of(self, names, position_count, velocity_count):
+        """Index arrays of the message's names, cached while the names repeat."""
+        if position_count != len(names) or velocity_count not in (0, len(names)):
+            raise InputError(f'{len(names)} names but {position_count} positions and '
+                             f'{velocity_count} velocities')
+        if names != self._names:
+            index = {}
+            for position, name in enumerate(names):
+                if index.setdefault(name, position) != position:
+                    raise InputError(f'names repeat {name!r}')
+            self._picks = self._build_picks(index)
+            self._names = list(names)
+        return self._picks, velocity_count > 0
+
+    def _build_picks(self, index):
+        wing = self.wing
+        if self.config.mode == 'stamped':
+            needed = ('alpha', 'mach') if self.config.derivative_q else ('alpha', 'mach', 'q')
+            picks = []
+            for name in ('alpha', 'mach', 'q'):
+                wanted = [f'{section}/{name}' for section in wing.names]
+                missing = [w for w in wanted if w not in index]
+                if missing and name in needed:
+                    raise InputError(f'inputs lack {len(missing)} names: '
+                                     + ', '.join(repr(m) for m in missing[:3])
+                                     + (' ...' if len(missing) > 3 else ''))
+                picks.append(None if missing else np.array([index[w] for w in wanted]))
+            return tuple(picks)
+        missing = []
+        for kind, joints in (('pitch', wing.pitch_joints), ('plunge', wing.plunge_joints)):
+            for section, joint in zip(wing.names, joints):
+                if joint and joint not in index:
+                    missing.append(f'{joint!r} (the {kind} joint of section {section!r})')
+        if missing:
+            raise InputError('joint_states lack ' + ', '.join(missing[:3])
+                             + (f' and {len(missing) - 3} more' if len(missing) > 3 else ''))
+        pitch = np.array([index[joint] for joint in wing.pitch_joints])
+        has_plunge = np.array([bool(joint) for joint in wing.plunge_joints])
+        plunge = np.array([index[joint] if joint else 0 for joint in wing.plunge_joints])
+        return pitch, plunge, has_plunge
+
+    def _check_finite(self, rows, row_names):
+        bad = ~np.isfinite(rows)
+        if bad.any():
+            row, column = np.argwhere(bad)[0]
+            raise InputError(f'{row_names[row]} of section '
+                             f'{self.wing.names[column]!r} = {rows[row, column]}: not finite')
+
+    def _check_range(self, name, values, low, high):
+        bad = ~((values >= low) & (values <= high) & (values < 1.0))
+        if bad.any():
+            column = int(np.argmax(bad))
+            raise InputError(f'{name} of section {self.wing.names[column]!r} = '
+                             f'{values[column]}: outside [{low}, {high}]')
+
+    def _check_limits(self, alpha, q):
+        config = self.config
+        for name, values, limit in (('alpha', alpha, config.alpha_limit),
+                                    ('q', q, config.q_limit)):
+            if values is None:
+                continue
+            bad = ~(np.abs(values) <= limit)
+            if bad.any():
+                column = int(np.argmax(bad))
+                raise InputError(f'{name} of section {self.wing.names[column]!r} = '
+                                 f'{values[column]:g}: |{name}| > {name}_limit = {limit:g}')
+
+    # --- samples to the inputs at an instant ------------------------------------------
+
+    def kinematics(self, theta, theta_dot, h_dot, mach):
+        """Each section's (alpha, q) from its joints (``model.kinematics.joint_inputs``)."""
+        speed = mach * self.speed_of_sound
+        alpha = theta + self.offsets - (h_dot + (self.pitch_axes - 0.25) * self.chords
+                                        * theta_dot) / speed
+        return alpha, theta_dot * self.chords / speed
+
+    def held(self, sample, mach):
+        """(alpha, q, mach, rates=None) of one sample held (no slopes: rates 0 where unknown)."""
+        if self.config.mode == 'stamped':
+            q = np.zeros(self.wing.count) if self.config.derivative_q else sample[2]
+            return sample[0], q, sample[1], None
+        theta, theta_dot, _, h_dot = sample
+        alpha, q = self.kinematics(theta, np.nan_to_num(theta_dot), np.nan_to_num(h_dot),
+                                   mach)
+        return alpha, q, np.full(self.wing.count, float(mach)), None
+
+    def between(self, before, after, s, h, mach):
+        """(alpha, q, mach, rates) at fraction ``s`` of an interval of ``h`` seconds.
+
+        As ``AlignedInputs``' single section, on (N,) arrays: ``mach`` is the
+        ``joint_states`` Mach number (unused by ``stamped``); ``rates`` are the
+        (alpha_dot [rad/s], q_dot [1/s]) arrays of the model's cubic hold, or None.
+        """
+        cubic = self.config.interpolation == 'hermite'
+        if self.config.mode == 'stamped':
+            mach_ = linear(s, h, before[1], after[1])[0]
+            rate_scale = self.speed_of_sound / self.chords          # alpha_dot = q M a / c
+            if self.config.derivative_q:
+                alpha, alpha_dot = linear(s, h, before[0], after[0])
+                return alpha, alpha_dot / (mach_ * rate_scale), mach_, None
+            if not cubic:
+                return (linear(s, h, before[0], after[0])[0],
+                        linear(s, h, before[2], after[2])[0], mach_, None)
+            alpha, alpha_dot, alpha_ddot = hermite(
+                s, h, before[0], before[2] * before[1] * rate_scale,
+                after[0], after[2] * after[1] * rate_scale)
+            scale = 1.0 / (mach_ * rate_scale)
+            return alpha, alpha_dot * scale, mach_, (alpha_dot, alpha_ddot * scale)
+        theta, theta_dot, theta_ddot = _joint(s, h, before[0], before[1], after[0],
+                                              after[1], cubic)
+        _, h_dot, h_ddot = _joint(s, h, before[2], before[3], after[2], after[3], cubic)
+        alpha, q = self.kinematics(theta, theta_dot, h_dot, mach)
+        mach_ = np.full(self.wing.count, float(mach))
+        if theta_ddot is None or h_ddot is None:
+            return alpha, q, mach_, None
+        # d/dt of the kinematics at constant V: the rates of the model's cubic hold
+        speed = mach * self.speed_of_sound
+        alpha_dot = theta_dot - (h_ddot + (self.pitch_axes - 0.25) * self.chords
+                                 * theta_ddot) / speed
+        return alpha, q, mach_, (alpha_dot, theta_ddot * self.chords / speed)
+
+    def clip(self, alpha, q):
+        """Clip every section's alpha and q to the limits; return (alpha, q, clipped)."""
+        config = self.config
+        clipped_alpha = np.clip(alpha, -config.alpha_limit, config.alpha_limit)
+        clipped_q = np.clip(q, -config.q_limit, config.q_limit)
+        clipped = bool((clipped_alpha != alpha).any() or (clipped_q != q).any())
+        return clipped_alpha, clipped_q, clipped
+
+
+def _joint(s, h, p0, d0, p1, d1, cubic) -> Tuple[np.ndarray, np.ndarray, Optional[np.ndarray]]:
+    """Position, rate and acceleration (None: not known) of each section's joint.
+
+    Hermite with the joint velocities; else linear (rates from the slope when the
+    messages carry no velocity, else interpolated velocities). A message has
+    velocities for every joint or none.
+    """
+    if np.isnan(d0[0]) or np.isnan(d1[0]):
+        return (*linear(s, h, p0, p1), None)
+    if cubic:
+        return hermite(s, h, p0, d0, p1, d1)
+    return linear(s, h, p0, p1)[0], linear(s, h, d0, d1)[0], None
