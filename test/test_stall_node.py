@@ -64,7 +64,7 @@ def test_stalled_run_is_the_offline_solution_and_replays_exactly(tmp_path):
 
 
 def static_table_text():
-    """The shipped table file without what airfoil-ros calibrate appended to it."""
+    """Return the shipped table file without what airfoil-ros calibrate appended to it."""
     lines = TABLE.read_text().splitlines()
     end = next((i for i, line in enumerate(lines) if line.startswith('# --- written by')),
                len(lines))
