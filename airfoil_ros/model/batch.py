@@ -100,15 +100,22 @@ def section_params(params: Union[AirfoilParams, Sequence[AirfoilParams]],
     return params
 
 
-# The lags that enter the outputs as themselves (the circulatory ones), not as
-# (input - lag) as the impulsive ones do (attached.py).
-_LAG_ITSELF = [0, 1, 6]
+# Internal row order of the lags: the three that enter the outputs as themselves
+# (circulatory: circ_1, circ_2, circ_m_q) first, then the five that enter as
+# (input - lag) (impulsive), so one slice tells them apart; STATE_NAMES order
+# outside (``state``).
+_ORDER = [0, 1, 6, 2, 3, 4, 5, 7]
+_UNORDER = np.argsort(_ORDER)
+_LAG_ITSELF = slice(0, 3)
 
 
 def _drives(alpha, q):
-    """(8, N): the driving input of each lag (attached.py's map; alpha_34 = alpha + q/2)."""
+    """(8, N): the driving input of each lag in ``_ORDER`` (alpha_34 = alpha + q/2).
+
+    Rows 3 and 2 are alpha and q themselves.
+    """
     alpha_34 = alpha + 0.5 * q
-    return np.array((alpha_34, alpha_34, alpha, q, alpha, alpha, q, q))
+    return np.array((alpha_34, alpha_34, q, alpha, q, alpha, alpha, q))
 
 
 def _as_sections(name, value, n):
@@ -214,7 +221,7 @@ class BatchModel:
         """State (a BatchState of copies), or None before the first step; assign to restore."""
         if self._z is None:
             return None
-        return BatchState(self._z.T.copy(), self._alpha.copy(), self._q.copy(),
+        return BatchState(self._z[_UNORDER].T, self._alpha.copy(), self._q.copy(),
                           self._mach.copy())
 
     @state.setter
@@ -229,9 +236,9 @@ class BatchModel:
         if not np.all(np.isfinite(z)):
             raise ModelInputError('state z is not finite')
         alpha, q, mach = self._checked(value.alpha, value.q, value.mach)
-        self._z = z.T.copy()
+        self._z = z.T[_ORDER]
         self._drive = _drives(alpha, q)
-        self._alpha, self._q, self._mach = self._drive[2], self._drive[3], mach
+        self._alpha, self._q, self._mach = self._drive[3], self._drive[2], mach
 
     def _checked(self, alpha, q, mach):
         n = self.count
@@ -263,7 +270,7 @@ class BatchModel:
         mach_mid = 0.5 * (self._mach + mach)
         key = (cubic, mach_mid.tobytes(), h)
         if key != self._weights_key:
-            rates = np.array(decay_rates(self._arrays, mach_mid))          # (8, N)
+            rates = np.array(decay_rates(self._arrays, mach_mid))[_ORDER]  # (8, N)
             weights = cubic_hold_weights_array if cubic else hold_weights_array
             self._weights = weights(rates, h)
             self._weights_key = key
@@ -295,7 +302,8 @@ class BatchModel:
             cm_row = ((0.25 - x_ac) * cna * p.a1, (0.25 - x_ac) * cna * p.a2, zero, zero,
                       -p.a3 * inv_m, -p.a4 * inv_m, -cna / 16.0, -7.0 / 12.0 * inv_m)
             alpha_e_row = (p.a1, p.a2, zero, zero, zero, zero, zero, zero)
-            self._outputs = (np.array([cn_row, cm_row, alpha_e_row]), cna)
+            gains = np.array([cn_row, cm_row, alpha_e_row])[:, _ORDER]     # (3, 8, N)
+            self._outputs = (gains, cna)
             self._output_key = key
         return self._outputs
 
@@ -348,7 +356,7 @@ class BatchModel:
         mach = self._mach_checked
         cubic = self._checked_rates(start_rates, end_rates)
         if self._z is None:
-            z = (drive.copy() if self.initial == 'steady' else np.zeros((8, n)))
+            z = drive.copy() if self.initial == 'steady' else np.zeros((8, n))
         else:
             if not (isinstance(periods, int) and periods >= 1 or isinstance(periods, float)
                     and 0.0 < periods < math.inf):
@@ -365,9 +373,9 @@ class BatchModel:
                 e, p, w = weights
                 z = e * self._z + p * self._drive + w * drive
         self._z, self._drive = z, drive
-        # the drive rows 2 and 3 are our copies of alpha and q (the caller may reuse its)
-        self._alpha, self._q, self._mach = drive[2], drive[3], mach
-        return self._loads(z, drive, drive[2], mach)
+        # the drive rows 3 and 2 are our copies of alpha and q (the caller may reuse its)
+        self._alpha, self._q, self._mach = drive[3], drive[2], mach
+        return self._loads(z, drive, drive[3], mach)
 
     def _checked_rates(self, start_rates, end_rates):
         """None (first-order hold) or the rates as ((alpha_dot, q_dot), (alpha_dot, q_dot))."""
