@@ -6,6 +6,7 @@ Real rclpy and DDS (``rig.Rig``); sim time where the clock is the subject, the t
 thread where the tick's cost is. Counts carry margins: the machine stalls now and then.
 """
 
+import re
 import signal
 import subprocess
 import sys
@@ -17,6 +18,7 @@ from airfoil_ros.nodes.parameters import defaults, node_config, ParameterError
 from airfoil_ros.nodes.rate_limited_log import RateLimitedLog
 from airfoil_ros.timing import ClockJump, run_schedule
 from builtin_interfaces.msg import Time
+from diagnostic_msgs.msg import DiagnosticArray
 import pytest
 from rcl_interfaces.msg import Log
 import rclpy
@@ -25,6 +27,7 @@ import rclpy.node
 from rig import Rig, stamp_ns, START_NS
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64
 
 MACH = 0.4
 MS = 1_000_000
@@ -193,6 +196,18 @@ def test_defect17_02_a_stalled_tick_thread_steps_one_period_and_reports_the_jump
     assert max(ticks) <= 51                      # no tick catches up more than 50 ms
 
 
+def _stop(process):
+    """SIGINT (after SIGCONT) and wait up to 10 s; kill a process that hangs. Its output."""
+    process.send_signal(signal.SIGCONT)
+    process.send_signal(signal.SIGINT)
+    try:
+        return process.communicate(timeout=10)[0]
+    finally:
+        if process.poll() is None:               # hung: leave nothing behind
+            process.kill()
+            process.communicate()
+
+
 def test_defect17_02_sigint_is_honoured_right_after_an_hour_jump():
     # The process of the issue's reproduction: sim time, stamped inputs, /clock at 1 kHz,
     # then +3600 s. It stepped 3.6 million instants in one tick (no load for > 12 s,
@@ -232,26 +247,78 @@ def test_defect17_02_sigint_is_honoured_right_after_an_hour_jump():
         while not loads:                         # until the node runs on our clock
             publish(t_ns, 0.05)
             t_ns += MS
-            spin_until(lambda: True, 1.0)
             executor.spin_once(timeout_sec=0.002)
             assert t_ns < START_NS + 20 * S, 'no loads'
         jumped_to = t_ns + 3600 * S
         for k in range(5):
             publish(jumped_to - 4 * MS + k * MS, 0.06)
-        spin_until(lambda: stamp_ns(loads[-1]) >= jumped_to - 2 * MS, 10.0)
+        end = time.monotonic() + 10.0            # /clock is best effort: go on ticking
+        t_ns = jumped_to
+        while stamp_ns(loads[-1]) < jumped_to - 2 * MS:
+            assert time.monotonic() < end and process.poll() is None, 'no load after the jump'
+            t_ns += MS
+            publish(t_ns, 0.06)
+            executor.spin_once(timeout_sec=0.05)
     finally:
         executor.shutdown()
         node.destroy_node()
         context.try_shutdown()
-    process.send_signal(signal.SIGINT)
-    try:
-        out, _ = process.communicate(timeout=10)
-    finally:
-        if process.poll() is None:
-            process.kill()
-            process.communicate()
+        out = _stop(process)
     assert process.returncode == 0, out
     assert 'clock jumped +3600' in out and 'Traceback' not in out, out
+
+
+def test_defect17_02_a_suspended_process_is_a_steady_clock_jump():
+    # The tick thread's clock is steady: a process stopped for 1.5 s (SIGSTOP, a
+    # suspended VM) wakes 1.5 s late. Beyond max_catch_up (1 s) that is not 1500
+    # periods stepped at once but a jump, reported at ERROR with its count.
+    namespace = '/defect17_02_steady'
+    process = subprocess.Popen(
+        [sys.executable, '-m', 'airfoil_ros.nodes.airloads_node', '--ros-args',
+         '-r', f'__ns:={namespace}', '-p', 'diagnostics_period:=0.2'],
+        stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    node = rclpy.node.Node('defect17_02_steady_rig', context=context)
+    executor = SingleThreadedExecutor(context=context)
+    executor.add_node(node)
+    loads, reports = [], []
+    node.create_subscription(JointState, f'{namespace}/airloads', loads.append, 1000)
+    node.create_subscription(DiagnosticArray, '/diagnostics', lambda message: (
+        reports.append(message.status[0]) if message.status[0].name
+        == f'{namespace}/airloads_node' else None), 100)
+    inputs = {name: node.create_publisher(Float64, f'{namespace}/{name}', 10)
+              for name in ('alpha', 'q', 'mach')}
+
+    def spin_until(condition, timeout):
+        end = time.monotonic() + timeout
+        while not condition():
+            assert time.monotonic() < end and process.poll() is None, 'condition not met'
+            executor.spin_once(timeout_sec=0.01)
+    try:
+        spin_until(lambda: all(node.count_subscribers(f'{namespace}/{name}')
+                               for name in inputs), 60.0)
+        end = time.monotonic() + 20.0
+        while not loads:                         # a first message may precede matching
+            assert time.monotonic() < end, 'no loads'
+            for name, value in (('alpha', 0.05), ('q', 0.0), ('mach', MACH)):
+                inputs[name].publish(Float64(data=value))
+            executor.spin_once(timeout_sec=0.1)
+        process.send_signal(signal.SIGSTOP)
+        time.sleep(1.5)
+        process.send_signal(signal.SIGCONT)
+        spin_until(lambda: any('clock jumped +' in r.message for r in reports), 10.0)
+    finally:
+        executor.shutdown()
+        node.destroy_node()
+        context.try_shutdown()
+        out = _stop(process)
+    jumped = [r for r in reports if 'clock jumped +' in r.message]
+    assert jumped[0].level == jumped[0].ERROR
+    skipped = int(re.search(r'clock jumped \+[\d.]+ s: ([\d ]+) instants skipped',
+                            jumped[0].message).group(1).replace(' ', ''))
+    assert 1000 <= skipped <= 3000, jumped[0].message    # 1.5 s at 1 kHz, a stall beside
+    assert process.returncode == 0, out
 
 
 # --- 6: diagnostics levels --------------------------------------------------------------
