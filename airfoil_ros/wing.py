@@ -46,6 +46,7 @@ linearisation.
 
 from dataclasses import asdict, dataclass, fields
 from functools import cached_property
+import json
 import math
 from typing import Optional, Tuple
 
@@ -55,6 +56,7 @@ from airfoil_ros.model.loads import dynamic_pressure
 import numpy as np
 
 __all__ = ['WingConfig', 'WingError', 'SectionInputs', 'field_names', 'section_fields',
+           'flat_values', 'logged_wing', 'wing_summary', 'METADATA_KEY',
            'wing_wrench', 'SECTION_LIMITS', 'MAX_SECTIONS', 'WRENCH_FIELDS']
 
 # The most sections a node steps (the message is 7 values a section; see doc/wing.md).
@@ -466,3 +468,32 @@ def _joint(s, h, p0, d0, p1, d1, cubic) -> Tuple[np.ndarray, np.ndarray, Optiona
     if cubic:
         return hermite(s, h, p0, d0, p1, d1)
     return linear(s, h, p0, p1)[0], linear(s, h, d0, d1)[0], None
+
+
+# The key of the ``airfoil_ros`` metadata record holding the logged WingConfig (JSON).
+METADATA_KEY = 'wing_config'
+
+
+def logged_wing(record):
+    """Return the WingConfig of an ``airfoil_ros`` metadata record, or None (one section)."""
+    logged = record.get(METADATA_KEY)
+    return None if logged is None else WingConfig.from_dict(json.loads(logged))
+
+
+def wing_summary(record):
+    """One line on the sections of an ``airfoil_ros`` metadata record, or None (one section).
+
+    For ``airfoil-ros info``: the count, the names (the first and last few of a
+    long list), the span they cover and the chord range.
+    """
+    if METADATA_KEY not in record:
+        return None
+    try:
+        wing = WingConfig.from_dict(json.loads(record[METADATA_KEY]))
+    except (ValueError, TypeError) as error:
+        return f'sections: unreadable ({type(error).__name__}: {error})'
+    names = list(wing.names)
+    shown = ', '.join(names if len(names) <= 8 else names[:4] + ['...'] + names[-3:])
+    y, chord = np.array(wing.positions), np.array(wing.chords)
+    return (f'sections: {wing.count} ({shown}); y {y.min():g} .. {y.max():g} m, '
+            f'chord {chord.min():g} .. {chord.max():g} m, span {sum(wing.spans):g} m')

@@ -3,7 +3,8 @@
 """CDR bytes of a ``sensor_msgs/JointState`` with fixed names and changing positions.
 
 No ROS import. A wing's ``airloads`` message carries 7 names a section: rclpy
-converts every name at every publish (about 480 us for 1400 names, measured by
+converts every name at every publish (about 200 us for the 1400 names of 200
+sections, measured by
 ``python -m airfoil_ros.tools.bench.wing_message``), more than the tick may
 take. The bytes are built here once, in the canonical CDR encoding of the
 message (little-endian XCDR1: each primitive aligned to its size from after the
