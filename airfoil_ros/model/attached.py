@@ -542,6 +542,15 @@ def check_initial(initial: str) -> None:
         raise ModelInputError(f'initial = {initial!r} is not one of {_INITIAL}')
 
 
+def check_periods(periods: Union[int, float]) -> Union[int, float]:
+    """Return ``periods`` (of ``Model.step``) if an integer >= 1 or a finite float > 0."""
+    if not (isinstance(periods, int) and periods >= 1 or isinstance(periods, float)
+            and 0.0 < periods < math.inf):
+        raise ModelInputError(f'periods = {periods!r} must be an integer >= 1 or a '
+                              'finite float > 0')
+    return periods
+
+
 def _initial_lags(initial, alpha, q):
     if initial == 'rest':
         return (0.0,) * 8
@@ -650,11 +659,7 @@ class AttachedLags:
         if state is None:
             z = _initial_lags(self.initial, alpha, q)
         else:
-            if not (isinstance(periods, int) and periods >= 1 or isinstance(periods, float)
-                    and 0.0 < periods < math.inf):
-                raise ModelInputError(f'periods = {periods!r} must be an integer >= 1 or a '
-                                      'finite float > 0')
-            h = self.dt * periods
+            h = self.dt * check_periods(periods)
             weights = self._step_weights(cubic, 0.5 * (state.mach + mach), h)
             drive0 = (state.alpha + 0.5 * state.q, state.alpha, state.q)
             drive1 = (alpha + 0.5 * q, alpha, q)

@@ -27,8 +27,8 @@ from types import SimpleNamespace
 from typing import NamedTuple, Optional, Sequence, Tuple, Union
 
 from airfoil_ros.model.attached import (
-    AirfoilParams, Airloads, check_initial, decay_rates, HOLDS, ModelInputError,
-    ParameterError, simulate,
+    AirfoilParams, Airloads, check_initial, check_periods, decay_rates, HOLDS,
+    ModelInputError, ParameterError, simulate,
 )
 from airfoil_ros.model.kinematics import joint_inputs
 from airfoil_ros.model.lags import cubic_hold_weights_array, hold_weights_array
@@ -358,11 +358,7 @@ class BatchModel:
         if self._z is None:
             z = drive.copy() if self.initial == 'steady' else np.zeros((8, n))
         else:
-            if not (isinstance(periods, int) and periods >= 1 or isinstance(periods, float)
-                    and 0.0 < periods < math.inf):
-                raise ModelInputError(f'periods = {periods!r} must be an integer >= 1 or a '
-                                      'finite float > 0')
-            h = self.dt * periods
+            h = self.dt * check_periods(periods)
             weights = self._step_weights(cubic is not None, mach, h)
             if cubic is not None:
                 # (L4) of lags.py with the slopes h v' of the driving inputs
