@@ -6,7 +6,8 @@
 
 section_node takes Hodges & Pierce's section (``config/sections/hodges_pierce.yaml``);
 airloads_node gets the matching kinematics: chord 2 b, ``pitch_axis`` = (1 + a)/2,
-the plunge joint, one tick of ``input_delay``. ``airfoil-ros flutter`` gives the
+the plunge joint, one tick of ``input_delay``, linear interpolation (the loop model's
+first-order hold). ``airfoil-ros flutter`` gives the
 flutter speed (33.3 m/s for the shipped section); call ``section_node/perturb``
 (std_srvs/Trigger) to kick the section.
 """
@@ -50,6 +51,8 @@ def generate_launch_description():
             'rate_hz': rate_hz, 'input_mode': 'joint_states', 'plunge_joint': 'plunge',
             'chord': 2.0 * section['semichord'], 'pitch_axis': (1.0 + section['a']) / 2.0,
             'speed_of_sound': section['speed_of_sound'], 'input_delay': 0.001,
+            # the loop model of `airfoil-ros flutter` (first-order hold between ticks)
+            'interpolation': 'linear',
             'mcap_path': ParameterValue(LaunchConfiguration('mcap_path'), value_type=str)}])
     arguments = [DeclareLaunchArgument(name, default_value=default, description=text)
                  for name, (default, text) in ARGUMENTS.items()]

@@ -187,6 +187,11 @@ class AirloadsNode(Node):
         """
         self._inputs.reset()
         self._jumped = True             # taken by the Stepper at the next tick
+        aligned = self.stepper.aligned
+        if aligned is not None and jump.to_ns < jump.from_ns:
+            with self.stepper.lock:     # back in time: the samples and waits are of the future
+                aligned.samples.restart_next = True
+                aligned.pending.clear()
         if self._log is not None:
             self._log.put_metadata('airfoil_ros.clock_jump', {
                 'from_ns': str(jump.from_ns), 'tick_ns': str(jump.to_ns),
