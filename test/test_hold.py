@@ -6,10 +6,10 @@ import math
 
 from airfoil_ros.model import AirfoilParams, matrices, Model, ModelInputError, simulate
 from airfoil_ros.model.attached import STATE_NAMES
+from airfoil_ros.model.benchmarks import demo_pitch, hold_errors
 from airfoil_ros.model.lags import cubic_hold_weights, hold_weights, neighbour_slopes
 import numpy as np
 import pytest
-from scipy.integrate import solve_ivp
 
 PARAMS = AirfoilParams()
 MACH = 0.4
@@ -91,83 +91,48 @@ def test_stepper_cubic_hold_is_simulate_cubic_hold():
         np.testing.assert_allclose(column, getattr(offline, name), rtol=1e-13, atol=1e-15)
 
 
-# --- order of the error against solve_ivp: harmonic pitch with a third harmonic --------
+# --- order of the error against solve_ivp: the demo's motion (benchmarks.hold_errors) -----
 
-K = 0.075
-SPEED = MACH * PARAMS.speed_of_sound
-OMEGA = 2.0 * K * SPEED / PARAMS.chord
-SPAN = 2 * 2 * math.pi / OMEGA                     # two cycles
-FINE = 2 * 368                                     # reference instants: every 368th of a cycle
-
-
-def pitch_inputs(t):
-    """Return the demo motion: (alpha, q, alpha_dot, q_dot) of pitch about c/4."""
-    wt = OMEGA * t
-    alpha = 0.0873 + 0.0873 * np.sin(wt) + 0.0087 * np.sin(3 * wt)
-    alpha_dot = OMEGA * (0.0873 * np.cos(wt) + 3 * 0.0087 * np.cos(3 * wt))
-    alpha_ddot = -OMEGA ** 2 * (0.0873 * np.sin(wt) + 9 * 0.0087 * np.sin(3 * wt))
-    scale = PARAMS.chord / SPEED
-    return alpha, alpha_dot * scale, alpha_dot, alpha_ddot * scale
+HOLD_NAMES = {('linear', False): 'linear', ('cubic', False): 'cubic (rates from samples)',
+              ('cubic', True): 'cubic (given rates)'}
 
 
 @pytest.fixture(scope='module')
-def reference():
-    """solve_ivp (DOP853, rtol 1e-13) of the eight lags from equilibrium: (t, C_N, C_M)."""
-    a, b, c, d = matrices(PARAMS, MACH)
-    lam = np.diag(a)
-
-    def rhs(time, z):
-        alpha, q, _, _ = pitch_inputs(time)
-        return lam * (z - INPUT_MAP @ np.array([alpha, q]))
-
-    t = np.linspace(0.0, SPAN, FINE + 1)
-    alpha, q, _, _ = pitch_inputs(t)
-    solution = solve_ivp(rhs, (0.0, SPAN), INPUT_MAP @ np.array([alpha[0], q[0]]),
-                         method='DOP853', t_eval=t, rtol=1e-13, atol=1e-16)
-    y = c @ solution.y + d @ np.vstack([alpha, q])
-    return t, y[0], y[1]
-
-
-def max_errors(reference, samples_per_cycle, hold, given_rates):
-    t_ref, cn_ref, cm_ref = reference
-    every = FINE // (2 * samples_per_cycle)
-    t = t_ref[::every]
-    alpha, q, alpha_dot, q_dot = pitch_inputs(t)
-    rates = {'alpha_dot': alpha_dot, 'q_dot': q_dot} if given_rates else {}
-    loads = simulate(PARAMS, t, alpha, q, MACH, hold=hold, **rates)
-    return [np.abs(got - want[::every]).max() / (0.5 * np.ptp(want))
-            for got, want in ((loads.cn, cn_ref), (loads.cm, cm_ref))]
+def hold_table():
+    """``hold_errors`` at 92, 184 and 368 samples a cycle (solve_ivp reference)."""
+    return hold_errors((92, 184, 368))
 
 
 @pytest.mark.parametrize(('hold', 'given_rates', 'order'), (
     ('cubic', True, 4.0), ('cubic', False, 4.0), ('linear', False, 2.0)),
     ids=('cubic-given-rates', 'cubic-rates-from-samples', 'linear'))
-def test_error_falls_with_the_order_of_the_hold(reference, hold, given_rates, order):
-    errors = [max_errors(reference, n, hold, given_rates) for n in (92, 184, 368)]
-    for coarse, fine in zip(errors, errors[1:]):
-        for load, (e_coarse, e_fine) in enumerate(zip(coarse, fine)):
-            measured = math.log2(e_coarse / e_fine)
-            assert measured == pytest.approx(order, abs=0.45), (hold, load, errors)
+def test_error_falls_with_the_order_of_the_hold(hold_table, hold, given_rates, order):
+    name = HOLD_NAMES[hold, given_rates]
+    for coarse, fine in zip(hold_table, hold_table[1:]):
+        for load in ('cn', 'cm'):
+            measured = math.log2(coarse[name][load][1] / fine[name][load][1])
+            assert measured == pytest.approx(order, abs=0.45), (name, load, hold_table)
 
 
-def test_cubic_hold_meets_the_demo_target(reference):
-    """Issue 15: at the demo's 92 samples a cycle, C_M <= 0.01 %, C_N <= 0.001 %.
+def test_cubic_hold_meets_the_demo_target(hold_table):
+    """Issue 15: at the demo's 92 samples a cycle, C_M rms <= 0.01 %, C_N <= 0.001 %.
 
-    Max errors (bounding the rms) against the converged solution; the linear hold
-    is 0.87 % here.
+    Against the converged solution (solve_ivp); the linear hold is 0.57 % here.
     """
+    row = hold_table[0]
+    assert row['samples_per_cycle'] == 92
     for given_rates in (True, False):
-        cn, cm = max_errors(reference, 92, 'cubic', given_rates)
-        assert 100 * cn <= 0.001
-        assert 100 * cm <= 0.01
-    assert 100 * max_errors(reference, 92, 'linear', False)[1] > 0.5
+        errors = row[HOLD_NAMES['cubic', given_rates]]
+        assert errors['cn'][0] <= 0.001
+        assert errors['cm'][0] <= 0.01
+    assert row['linear']['cm'][0] > 0.5
 
 
 # --- the linear hold is the default, unchanged -------------------------------------------
 
 def test_default_hold_is_the_first_order_hold():
     t = np.arange(0.0, 0.1, 0.001)
-    alpha, q, _, _ = pitch_inputs(t)
+    alpha, q, _, _ = demo_pitch(PARAMS, t)
     default = simulate(PARAMS, t, alpha, q, MACH)
     linear = simulate(PARAMS, t, alpha, q, MACH, hold='linear')
     for got, want in zip(default, linear):

@@ -2,7 +2,7 @@
 # SPDX-License-Identifier: Apache-2.0
 """Figures of the model layer: accuracy of the holds, cost of the batch step.
 
-``python -m airfoil_ros.model.benchmarks`` prints both tables (about 10 s):
+``python -m airfoil_ros.model.benchmarks`` prints both tables (about 30 s here):
 
 - ``hold_errors``: ``simulate`` with the first-order and the cubic hold against
   ``solve_ivp`` (DOP853, rtol 1e-13) of the eight lags, for the demo's motion
