@@ -364,3 +364,22 @@ def test_defect17_15_cn_alpha_table_slopes_are_capped_as_cn_alpha(table, match):
         node_config(values)
     values['cn_alpha_table'] = [0.2, 100.0, 0.8, 6.0]     # the cap itself is accepted
     assert node_config(values).airfoil.lift_slope(0.2) == 100.0
+
+
+def test_defect17_01_one_rclpy_logger_takes_every_level_from_the_rate_limit():
+    # rclpy refuses a second severity from the same calling line ("Logger severity
+    # cannot be changed between calls"): a warning, then an error, then info through one
+    # RateLimitedLog on a node's logger must all be written.
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    node = rclpy.node.Node('defect17_01_levels', context=context)
+    try:
+        log = RateLimitedLog(node.get_logger())
+        assert log.warn('a', 'a warning') and log.error('b', 'an error')
+        assert log.info('c', 'a note') and log.debug('d', 'a detail')
+        log.warn('a', 'again')                   # held back: within the second
+        log.flush()                              # written at its own (warning) level
+        assert log.pending() == {}
+    finally:
+        node.destroy_node()
+        context.try_shutdown()

@@ -32,7 +32,8 @@ class ParameterSpec:
     ``low``/``high`` bound numbers (inclusive), ``choices`` bound strings;
     ``read_only`` ones are fixed at start-up; ``array`` ones are lists of numbers
     (double arrays); ``table`` ones are double arrays holding a flat ``[mach,
-    value, mach, value, ...]`` list or nothing (unused).
+    value, mach, value, ...]`` list or nothing (unused); ``strings`` ones are lists
+    of strings (string arrays).
     """
 
     name: str
@@ -44,10 +45,13 @@ class ParameterSpec:
     read_only: bool = False
     table: bool = False
     array: bool = False
+    strings: bool = False
 
     @property
     def ros_type(self):
         """Return the parameter's one ROS type."""
+        if self.strings:
+            return Parameter.Type.STRING_ARRAY
         if self.table or self.array:
             return Parameter.Type.DOUBLE_ARRAY
         return Parameter.Type.from_parameter_value(self.default)
@@ -57,7 +61,10 @@ class ParameterSpec:
 
 def _check_type(spec, value):
     """Refuse a value whose type is not the parameter's, naming the expected type."""
-    if spec.table or spec.array:
+    if spec.strings:
+        ok = not isinstance(value, (str, bytes)) and all(isinstance(v, str) for v in value)
+        expected = 'a list of strings'
+    elif spec.table or spec.array:
         ok = not isinstance(value, (str, bytes)) and all(
             isinstance(v, Real) and not isinstance(v, bool) for v in value)
         expected = 'a list of numbers'
@@ -123,7 +130,9 @@ _TYPE_NAMES = {
     Parameter.Type.BOOL: 'a bool (true or false)', Parameter.Type.INTEGER: 'an integer',
     Parameter.Type.DOUBLE: 'a number (double)', Parameter.Type.STRING: 'a string',
     Parameter.Type.DOUBLE_ARRAY: 'a list of numbers (double array)',
+    Parameter.Type.STRING_ARRAY: 'a list of strings (string array)',
 }
+_ARRAYS = (Parameter.Type.DOUBLE_ARRAY, Parameter.Type.STRING_ARRAY)
 
 
 def descriptor(spec):
@@ -146,12 +155,15 @@ def descriptor(spec):
 def widen(parameter, expected):
     """Convert ``parameter`` to the ``expected`` type where no information is lost.
 
-    An integer becomes a double, an integer array (or an empty array of any
-    type, or the no-value rcl's YAML parser makes of ``[]``) a double array;
-    anything else is returned unchanged.
+    An integer becomes a double, an integer array a double array, an empty
+    array of any type (or the no-value rcl's YAML parser makes of ``[]``) an empty
+    double or string array; anything else is returned unchanged.
     """
     value = parameter.value
-    if expected == Parameter.Type.DOUBLE_ARRAY and parameter.type_ == Parameter.Type.NOT_SET:
+    if expected in _ARRAYS and parameter.type_ == Parameter.Type.NOT_SET:
+        return Parameter(parameter.name, expected, [])
+    if expected == Parameter.Type.STRING_ARRAY and parameter.type_ != expected and (
+            isinstance(value, (list, tuple, array.array)) and len(value) == 0):
         return Parameter(parameter.name, expected, [])
     if expected == Parameter.Type.DOUBLE and parameter.type_ == Parameter.Type.INTEGER:
         return Parameter(parameter.name, expected, float(value))
@@ -184,7 +196,7 @@ def declare_typed(node, specs):
             raise ParameterError(f'parameter {name} = {override.value!r} '
                                  f'({override.type_.name.lower()}): expected '
                                  f'{_TYPE_NAMES.get(type_, type_.name)}')
-        if type_ == Parameter.Type.DOUBLE_ARRAY and not len(override.value):
+        if type_ in _ARRAYS and not len(override.value):
             overrides.pop(name, None)
             empty.append(override)
         else:

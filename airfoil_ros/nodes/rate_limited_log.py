@@ -55,8 +55,24 @@ class RateLimitedLog:
             text += (f' ({entry[1]} more since the last such line '
                      f'{(now - entry[0]) * 1e-9:.1f} s ago)')
         self._causes[cause] = [now, 0, level]
-        getattr(self._logger, level)(text)
+        self._write(level, text)
         return True
+
+    def _write(self, level, text):
+        # rclpy keys a logger's severity by the calling line and refuses another
+        # severity from the same line ("Logger severity cannot be changed between
+        # calls"): one line per level.
+        logger = self._logger
+        if level == 'error':
+            logger.error(text)
+        elif level == 'warning':
+            logger.warning(text)
+        elif level == 'info':
+            logger.info(text)
+        elif level == 'debug':
+            logger.debug(text)
+        else:
+            logger.fatal(text)
 
     def debug(self, cause, message):
         """``log('debug', ...)``."""
@@ -87,7 +103,7 @@ class RateLimitedLog:
             if entry[1]:
                 text = f'{cause}: {entry[1]} more occurrences since the last line'
                 if write is None:
-                    getattr(self._logger, entry[2])(text)
+                    self._write(entry[2], text)
                 else:
                     write(entry[2], text)
                 entry[1] = 0
