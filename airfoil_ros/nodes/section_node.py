@@ -11,7 +11,13 @@ plunge being down], positions and velocities, stamped with the tick time) and
 combined message of airloads_node; C_N and C_M are looked up by name. With
 airloads_node in ``joint_states`` mode (``pitch_axis`` = (1 + a)/2, chord = 2b)
 the two nodes are an aeroelastic loop over DDS. ``~/perturb``
-(``std_srvs/Trigger``) adds the ``perturb_*`` parameters to the state.
+(``std_srvs/Trigger``, up to ``SERVICE_QUEUE`` calls queued) adds the ``perturb_*``
+parameters to the state. Parameters: ``section_parameters.SECTION_PARAMETERS``;
+ticks: ``ticker.Ticker`` (``max_catch_up`` bounds a late tick). Diagnostics
+(``section_assessment``): WARN before any loads arrived (the section moves free),
+for rejected loads and missed ticks; ERROR at ``pitch_limit``, after a clock jump,
+and when loads stop arriving (the section steps on the last loads held; also in
+the ROS log, at most once a second).
 """
 
 import math
