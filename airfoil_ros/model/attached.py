@@ -788,7 +788,9 @@ class Model:
             ``(alpha_dot [rad/s], q_dot [1/s])``, the time derivatives of alpha
             and q at the previous instant and at the new one. Given (both), the
             step is exact for inputs varying as the cubic of the end values and
-            these rates (cubic hold, fourth order in the step); omitted, as the
+            these rates (cubic hold: fourth order in the step at constant Mach;
+            second when Mach varies, the lags' decay rates being frozen at the
+            step's midpoint Mach); omitted, as the
             straight line between the end values (first-order hold). Note
             ``alpha_dot = q V / c`` only for pitch about the quarter chord: a
             plunge or another pitch axis adds to alpha_dot (``kinematics.py``).
