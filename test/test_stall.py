@@ -23,8 +23,9 @@ from scipy.integrate import solve_ivp
 CHORD, SOUND = 0.61, 340.0
 NACA = stall_cases.naca0012_table()
 STALL = StallParams(NACA)
-# The pitch-rate refinements (S20), (S21) switched on, with large delays.
-REFINED = StallParams(NACA, reattach_delay_deg=4.0, onset_delay_deg=3.0, rate_saturation=0.02)
+# The refinements (S20)-(S22) switched on, with large delays.
+REFINED = StallParams(NACA, reattach_delay_deg=4.0, onset_delay_deg=3.0, rate_saturation=0.02,
+                      cn1_shift=0.05)
 PARAMS = AirfoilParams(chord=CHORD, speed_of_sound=SOUND)
 
 
@@ -68,7 +69,8 @@ def test_linear_table_reproduces_the_attached_model(swing, initial, refined):
     params = AirfoilParams(chord=CHORD, speed_of_sound=SOUND, cn_alpha=p.cn_alpha,
                            x_ac=0.25 + p.k0)
     stall = StallParams(table, **({k: getattr(REFINED, k) for k in (
-        'reattach_delay_deg', 'onset_delay_deg', 'rate_saturation')} if refined else {}))
+        'reattach_delay_deg', 'onset_delay_deg', 'rate_saturation', 'cn1_shift')}
+        if refined else {}))
     t, alpha, q, mach = pitching(10, 15, 0.1, 0.4, mach_swing=swing)
     attached = simulate(params, t, alpha, q, mach, initial)
     loads = simulate_stall(params, stall, t, alpha, q, mach, initial)
@@ -372,7 +374,9 @@ def test_mach_outside_the_table_is_rejected_and_the_state_kept():
     ({'delta_alpha1_deg': -1.0}, r'delta_alpha1_deg = -1\.0 must be a finite number >= 0'),
     ({'reattach_delay_deg': -0.5}, r'reattach_delay_deg = -0\.5 must be a finite number >= 0'),
     ({'rate_saturation': 0.0}, r'rate_saturation = 0\.0 must be a finite number > 0'),
-], ids=('negative', 'nan', 'text', 'negative-delay', 'negative-rate-delay', 'zero-saturation'))
+    ({'cn1_shift': float('inf')}, r'cn1_shift = inf must be a finite number'),
+], ids=('negative', 'nan', 'text', 'negative-delay', 'negative-rate-delay', 'zero-saturation',
+        'infinite-shift'))
 def test_bad_stall_parameters_are_rejected(changes, message):
     with pytest.raises(ParameterError, match=message):
         StallParams(NACA, **changes)
@@ -385,8 +389,10 @@ def test_stall_params_round_trip_exactly_and_older_logs_get_the_older_model():
     assert again.constants() == REFINED.constants()
     assert again.table.to_dict() == REFINED.table.to_dict()
     older = {k: v for k, v in STALL.to_dict().items()
-             if k not in ('reattach_delay_deg', 'onset_delay_deg', 'rate_saturation')}
-    assert StallParams.from_dict(older).rate_delays is None      # the model before (S20)
+             if k not in ('reattach_delay_deg', 'onset_delay_deg', 'rate_saturation',
+                          'cn1_shift')}
+    before = StallParams.from_dict(older)
+    assert before.rate_delays is None and before.cn1_shift == 0.0     # the model before
 
 
 def test_table_file_stall_constants_are_loaded(tmp_path):

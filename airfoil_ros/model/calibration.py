@@ -38,7 +38,9 @@ import time
 from typing import Dict, Optional, Tuple
 
 from airfoil_ros.model.attached import AirfoilParams, ParameterError, simulate
-from airfoil_ros.model.stall import CONSTANT_NAMES, NONNEGATIVE_CONSTANTS, simulate_stall
+from airfoil_ros.model.stall import (
+    CONSTANT_NAMES, NONNEGATIVE_CONSTANTS, SIGNED_CONSTANTS, simulate_stall,
+)
 import numpy as np
 
 __all__ = ['Calibration', 'CalibrationError', 'CrossValidation', 'DEFAULT_BOUNDS',
@@ -54,7 +56,8 @@ DEFAULT_FREE = ('t_p', 't_f', 't_v', 't_vl', 'delta_alpha1_deg')
 DEFAULT_BOUNDS = {'t_p': (0.3, 8.0), 't_f': (0.3, 20.0), 't_v': (0.5, 30.0),
                   't_vl': (1.0, 30.0), 'x_cp_vortex': (0.01, 0.5),
                   'delta_alpha1_deg': (0.0, 8.0), 'reattach_delay_deg': (0.0, 12.0),
-                  'onset_delay_deg': (0.0, 8.0), 'rate_saturation': (0.002, 0.1)}
+                  'onset_delay_deg': (0.0, 8.0), 'rate_saturation': (0.002, 0.1),
+                  'cn1_shift': (-0.4, 0.6)}
 # Residual weights per coefficient: C_M errors are about a third of C_L's (the targets
 # 0.06 and 0.02), so weight 3 makes them count alike; C_D is not fitted by default.
 DEFAULT_WEIGHTS = {'lift': 1.0, 'cm': 3.0, 'cd': 0.0}
@@ -500,7 +503,8 @@ def check_free(free, bounds, start):
     for name in free:
         low, high = (bounds or {}).get(name, DEFAULT_BOUNDS[name])
         low, high = float(low), float(high)
-        floor = 0.0 if name in NONNEGATIVE_CONSTANTS else 1e-9
+        floor = (-math.inf if name in SIGNED_CONSTANTS else 0.0
+                 if name in NONNEGATIVE_CONSTANTS else 1e-9)
         if not (math.isfinite(low) and math.isfinite(high) and floor <= low < high):
             raise CalibrationError(f'bounds of {name} = [{low}, {high}]: expected finite '
                                    f'{floor:g} <= low < high')

@@ -73,8 +73,9 @@ __all__ = ['CONSTANT_NAMES', 'STALL_FIELDS', 'STALL_STATE_NAMES', 'StallModel', 
 # The constants of ``StallParams`` (every field but the table), in order; those that
 # may be 0 (the others must be > 0).
 CONSTANT_NAMES = ('t_p', 't_f', 't_v', 't_vl', 'x_cp_vortex', 'delta_alpha1_deg',
-                  'reattach_delay_deg', 'onset_delay_deg', 'rate_saturation')
+                  'reattach_delay_deg', 'onset_delay_deg', 'rate_saturation', 'cn1_shift')
 NONNEGATIVE_CONSTANTS = ('delta_alpha1_deg', 'reattach_delay_deg', 'onset_delay_deg')
+SIGNED_CONSTANTS = ('cn1_shift',)
 STALL_STATE_NAMES = ('cn_prime', 'f_lagged', 'cn_vortex', 'tau_v', 'f_moment')
 # The stall states a node publishes beside the loads (``StallModel.extra_values``).
 STALL_FIELDS = ('f_lagged', 'cn_vortex')
@@ -119,6 +120,9 @@ class StallParams:
     rate_saturation : float
         Reduced pitch rate r0 > 0 at which both delays of (S20) reach their full value
         [-]; 0.01 (the r0 of Sheng et al.'s onset criterion as others quote it).
+    cn1_shift : float
+        Static shift of the critical normal force (S22) [-], any sign: onset where
+        C_N' > C_N1 + cn1_shift (C_N' < C_N2 - cn1_shift); 0: the table's C_N1.
     The factors on T_f and T_v (S18) are OpenFAST's (``T_F_FACTORS``, ``T_V_FACTORS``).
     """
 
@@ -132,6 +136,7 @@ class StallParams:
     reattach_delay_deg: float = 0.0
     onset_delay_deg: float = 0.0
     rate_saturation: float = 0.01
+    cn1_shift: float = 0.0
 
     def __post_init__(self):
         if not isinstance(self.table, AirfoilTable):
@@ -140,7 +145,10 @@ class StallParams:
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, (int, float)):
                 raise ParameterError(f'{name} = {value!r}: expected a number')
-            if name in NONNEGATIVE_CONSTANTS:
+            if name in SIGNED_CONSTANTS:
+                if not math.isfinite(value):
+                    raise ParameterError(f'{name} = {value} must be a finite number')
+            elif name in NONNEGATIVE_CONSTANTS:
                 if not (math.isfinite(value) and value >= 0.0):
                     raise ParameterError(f'{name} = {value} must be a finite number >= 0')
             elif not (math.isfinite(value) and value > 0.0):
@@ -238,24 +246,27 @@ def _stalled(cn_prime, polar, margin=0.0):
 
 
 def _onset_margin(stall, cn_alpha, alpha0, alpha, q):
-    """(S21) C_N_alpha times the onset delay while moving away from alpha0, else 0.
+    """(S21), (S22): the onset margin, cn1_shift plus C_N_alpha times the onset delay.
+
+    The delay counts while moving away from alpha0 only.
 
     Arrays alpha, q (``cn_alpha``, ``alpha0`` arrays or floats); floats: the stepper's
     ``_onset_margin_float``.
     """
     delays = stall.rate_delays
     if delays is None or delays[1] == 0.0:
-        return 0.0
+        return stall.cn1_shift                                                 # (S22)
     amount = cn_alpha * delays[1] * np.minimum(abs(q) * (0.5 / stall.rate_saturation), 1.0)
-    return np.where(q * (alpha - alpha0) > 0.0, amount, 0.0)
+    return stall.cn1_shift + np.where(q * (alpha - alpha0) > 0.0, amount, 0.0)
 
 
 def _onset_margin_float(stall, polar, alpha, q):
     """(S21) ``_onset_margin`` for floats (the stepper)."""
     delays = stall.rate_delays
     if delays is None or delays[1] == 0.0 or not q * (alpha - polar.alpha0) > 0.0:
-        return 0.0
-    return polar.cn_alpha * delays[1] * min(abs(q) * (0.5 / stall.rate_saturation), 1.0)
+        return stall.cn1_shift                                                 # (S22)
+    return stall.cn1_shift + polar.cn_alpha * delays[1] * min(
+        abs(q) * (0.5 / stall.rate_saturation), 1.0)
 
 
 def _circulatory(params, z, polar):
