@@ -337,7 +337,9 @@ def _airloads_parameters(delay_s, section=SECTION):
     return {'input_mode': 'joint_states', 'plunge_joint': 'plunge',
             'pitch_axis': section.pitch_axis, 'chord': 2 * section.semichord,
             'speed_of_sound': 340.3, 'input_delay': delay_s, 'tick_source': 'timer',
-            'publish_separate': False}
+            'publish_separate': False,
+            # the loop model's first-order hold of the joint states, on time
+            'interpolation': 'linear', 'underrun_policy': 'hold'}
 
 
 @pytest.mark.parametrize('ratio', (0.9, 1.1), ids=('below', 'above'))
