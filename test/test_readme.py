@@ -5,11 +5,12 @@
 The README's test command is the one CI runs; its rig example runs against the node
 and prints quasi-steady loads; doc/parameters.md is what the parameter tables
 generate; every file under doc/ is reachable by links from README.md; every relative
-link resolves; no document names a path outside the repository.
+link resolves; no file of the repository names a path outside it.
 """
 
 from importlib.util import module_from_spec, spec_from_file_location
 import math
+import os
 from pathlib import Path
 import re
 import shlex
@@ -28,6 +29,7 @@ LINK = re.compile(r'!?\[[^\]]*\]\(([^)\s]+)\)')
 # Paths that name something outside the repository: the shared folder this project was
 # specified from, and absolute paths into the machine it was written on.
 OUTSIDE = re.compile(r'(?<![\w.])(?:\.\./)*shared/|/work/|/tmp/|/home/')
+TEXT_SUFFIXES = {'.py', '.md', '.yaml', '.yml', '.xml', '.cfg', '.ini', '.txt', '.csv', '.toml'}
 
 
 def _script(name):
@@ -110,9 +112,23 @@ def test_every_file_under_doc_is_reachable_from_the_readme():
     assert not unreachable, f'not linked from README.md or a page it links: {unreachable}'
 
 
-@pytest.mark.parametrize('document', DOCUMENTS, ids=lambda path: str(path.relative_to(ROOT)))
-def test_no_document_names_a_path_outside_the_repository(document):
-    found = [f'{document.name}:{number}: {line.strip()}'
-             for number, line in enumerate(document.read_text().splitlines(), 1)
+def _repository_text_files():
+    """Every source, config and document file of the repository (not .git, venv or builds)."""
+    skip = {'.git', '.venv', 'build', 'install', 'log', '__pycache__', '.pytest_cache',
+            '.hypothesis', 'bags'}
+    for folder, folders, files in os.walk(ROOT):
+        folders[:] = sorted(name for name in folders
+                            if name not in skip and not name.endswith('.egg-info'))
+        for name in sorted(files):
+            path = Path(folder) / name
+            # This file names the patterns it looks for.
+            if path.suffix in TEXT_SUFFIXES and path != Path(__file__).resolve():
+                yield path
+
+
+def test_no_file_names_a_path_outside_the_repository():
+    found = [f'{path.relative_to(ROOT)}:{number}: {line.strip()}'
+             for path in _repository_text_files()
+             for number, line in enumerate(path.read_text(errors='replace').splitlines(), 1)
              if OUTSIDE.search(line)]
     assert not found, '\n'.join(found)
