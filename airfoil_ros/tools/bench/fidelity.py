@@ -223,7 +223,7 @@ def correction_cost_us(instants=20, repeats=200):
 
 
 def _delay_ns(node_args):
-    """The input delay a node started with ``node_args`` runs with [ns] (its default else)."""
+    """Return the input delay [ns] a node started with ``node_args`` runs with."""
     from airfoil_ros.nodes.parameters import defaults
     # The last assignment wins, as for the node.
     delays = [argument for argument in node_args if argument.startswith('input_delay:=')]

@@ -155,7 +155,7 @@ def run_demo(duration_s, mcap_path, print_line=print, inputs='joint_states'):
 
 
 def _input_line(values):
-    """The stamped input path's figures: on-time share, extrapolation, latency budget."""
+    """Return the stamped input path's figures: on-time share, extrapolation, latency budget."""
     published = int(values.get('published_total', 0) or 0)
     late = int(values.get('input_waited', 0) or 0)
     on_time = 100.0 * (published - late) / published if published else float('nan')
