@@ -207,12 +207,14 @@ def test_tick_thread_follows_a_rate_change_at_run_time(rig):
     rig.send(alpha=0.05, q=0.0, mach=MACH)
     rig.spin_until(lambda: len(rig.airloads) > 50)
     assert rig.node.set_parameters([Parameter('rate_hz', value=250.0)])[0].successful
-    rig.spin_for(0.05)
-    count = len(rig.airloads)
-    rig.spin_until(lambda: len(rig.airloads) > count + 30)
-    stamps = np.array([m.header.stamp.sec * 10**9 + m.header.stamp.nanosec
-                       for m in rig.airloads[count:]])
-    steps = np.diff(stamps)
+    # The tick after the change takes it; loads stamped 0.1 s later (past a stall of the
+    # loaded machine, and past those still in the queue) are on the 4 ms grid.
+    after = rig.node.get_clock().now().nanoseconds + 100_000_000
+
+    def later():
+        return np.array([stamp_ns(m) for m in rig.airloads if stamp_ns(m) > after])
+    rig.spin_until(lambda: len(later()) > 30, timeout=10.0)
+    steps = np.diff(later())
     assert np.all(steps % 4_000_000 == 0)            # whole 4 ms periods (missed included)
     assert np.median(steps) == 4_000_000
     assert rig.airloads[-1].position[3] == pytest.approx(CN_ALPHA * 0.05, rel=1e-12)
@@ -490,3 +492,21 @@ def test_defect17_04_a_joint_angle_beyond_alpha_limit_is_rejected(rig):
             assert abs(out['alpha']) <= math.pi and abs(out['cn']) < 1.0
     latch = rig.node._inputs.latches['joint_states']
     assert latch.rejected == 1 and latch.received == 28
+
+
+@pytest.mark.parametrize('rig', [{'input_mode': 'stamped'}], indirect=True)
+def test_after_the_clock_goes_back_the_sender_s_new_samples_are_taken_at_once(rig):
+    # /clock from 1000 s back to 400 s: the samples in the ring are from the future
+    # now; the first sample on the new clock restarts the ring (no lock-out).
+    names = ['alpha', 'mach', 'q']
+    for base, alpha in ((1000 * 10**9, 0.02), (400 * 10**9, 0.05)):
+        rig.set_clock(base)
+        rig.spin_for(0.05)
+        outputs = []
+        for k in range(1, 30):
+            tick = base + k * 1_000_000
+            rig.send_sample('inputs', tick - 1_000_000, names, [alpha, MACH, 0.0])
+            outputs.append(rig.tick(expect_output=k > 3))
+        assert all(out['alpha'] == pytest.approx(alpha, abs=1e-12) for out in outputs[4:])
+    # At most the first sample on the new clock, if it came before the jump was seen.
+    assert rig.node._inputs.latches['inputs'].rejected <= 1
