@@ -48,6 +48,7 @@ from dataclasses import asdict, dataclass, fields
 from functools import cached_property
 import json
 import math
+from types import SimpleNamespace
 from typing import Optional, Tuple
 
 from airfoil_ros.inputs import hermite, InputError, linear
@@ -56,7 +57,7 @@ from airfoil_ros.model.loads import dynamic_pressure
 import numpy as np
 
 __all__ = ['WingConfig', 'WingError', 'SectionInputs', 'field_names', 'section_fields',
-           'flat_values', 'logged_wing', 'wing_summary', 'METADATA_KEY',
+           'check_layout', 'flat_values', 'logged_wing', 'wing_summary', 'METADATA_KEY',
            'wing_wrench', 'SECTION_LIMITS', 'MAX_SECTIONS', 'WRENCH_FIELDS']
 
 # The most sections a node steps (the message is 7 values a section; see doc/wing.md).
@@ -75,6 +76,8 @@ SECTION_JOINTS = (('section_pitch_joints', 'pitch_joints', 'pitch_joint'),
 WRENCH_FIELDS = ('force_x', 'force_y', 'force_z', 'torque_x', 'torque_y', 'torque_z')
 
 
+# Appended to a message's values: what a sample takes where the message has nothing.
+_ZERO_NAN = np.array((0.0, math.nan))
 # The rows of a sample (in errors).
 _STAMPED_ROWS = ('alpha', 'mach', 'q')
 _JOINT_ROWS = ('pitch position', 'pitch velocity', 'plunge position', 'plunge velocity')
@@ -150,6 +153,11 @@ class WingConfig:
         """Return the number of sections N."""
         return len(self.names)
 
+    @property
+    def layout(self):
+        """Return what is fixed at start-up: the section names and their joints."""
+        return self.names, self.pitch_joints, self.plunge_joints
+
     @cached_property
     def arrays(self):
         """Return the numeric arrays as float (N,) numpy arrays by field name (read-only)."""
@@ -158,6 +166,21 @@ class WingConfig:
             built[attribute] = np.array(getattr(self, attribute), dtype=float)
             built[attribute].setflags(write=False)
         return built
+
+    @cached_property
+    def wrench_weights(self):
+        """Return what ``wing_wrench`` multiplies: chord c, c b, and the frame turns.
+
+        ``of_chord_force`` and ``of_normal_force`` (4, N): the weights of X_i and
+        Z_i in (F_x, F_z, T_x, T_z) (the twist's turn, then r x F).
+        """
+        arrays = self.arrays
+        chord, twist, y = arrays['chords'], arrays['twists'], arrays['positions']
+        cos, sin = np.cos(twist), np.sin(twist)
+        return SimpleNamespace(
+            chord=chord, chord_span=chord * arrays['spans'],
+            of_chord_force=np.array((cos, sin, y * sin, -y * cos)),
+            of_normal_force=np.array((-sin, cos, y * cos, y * sin)))
 
     def to_dict(self):
         """Plain lists for the log (``from_dict`` reads them back, re-validated)."""
@@ -201,6 +224,18 @@ class WingConfig:
         return cls(names=tuple(names), **arrays)
 
 
+def check_layout(started, wing):
+    """Refuse a change of the sections or their joints after start-up (WingError).
+
+    ``started`` and ``wing``: the WingConfig at start-up and the new one (or None).
+    """
+    before = None if started is None else started.layout
+    if before != (None if wing is None else wing.layout):
+        raise WingError('sections, section_pitch_joints and section_plunge_joints are fixed '
+                        'at start-up (they shape the messages and the inputs): restart the '
+                        'node to change them')
+
+
 def field_names(wing, fields_):
     """Return the ``airloads`` names ``<section>/<field>``, section-major."""
     return tuple(f'{section}/{name}' for section in wing.names for name in fields_)
@@ -218,42 +253,49 @@ def flat_values(values):
     return np.ascontiguousarray(np.asarray(values, dtype=float).T).ravel()
 
 
-def wing_wrench(wing, cn, cc, cm, mach, speed_of_sound, density):
-    """Return the integrated wrench about the frame origin and each section's (wing frame).
+def wing_wrench(wing, cn, cc, cm, mach, speed_of_sound, density, per_section=False):
+    """Return the integrated wrench about the frame origin and, if asked, each section's.
 
     Parameters
     ----------
     wing : WingConfig
-    cn, cc, cm : (N,) array_like
+        The sections (chords, spans, twists, positions).
+    cn, cc, cm : (..., N) array_like
         Each section's normal-force, chord-force and quarter-chord moment
-        coefficients [-].
-    mach : (N,) array_like or float
+        coefficients [-] (e.g. (T, N): T steps).
+    mach : (..., N) array_like or float
         Mach number of each section [-].
     speed_of_sound, density : float
         a [m/s] and rho [kg/m^3].
+    per_section : bool
+        Also return each section's share.
 
     Returns
     -------
-    total : (6,) ndarray
+    total : (6, ...) ndarray
         force x, y, z [N], torque x, y, z [N m] (``WRENCH_FIELDS``), about the origin.
-    sections : (6, N) ndarray
+    sections : (6, ..., N) ndarray or None
         Each section's force and torque about the origin (lever arm included).
     """
-    arrays = wing.arrays
-    chord, span = arrays['chords'], arrays['spans']
-    twist, y = arrays['twists'], arrays['positions']
-    force = dynamic_pressure(density, np.asarray(mach, dtype=float), speed_of_sound) * (
-        chord * span)
-    chord_force, normal_force = force * np.asarray(cc), force * np.asarray(cn)
-    cos, sin = np.cos(twist), np.sin(twist)
-    sections = np.empty((6, wing.count))
-    sections[0] = chord_force * cos - normal_force * sin
+    weights = wing.wrench_weights
+    # X_i, Z_i: the chord and normal force of each strip in its own chord frame
+    strip = dynamic_pressure(density, np.asarray(mach, dtype=float), speed_of_sound) * (
+        weights.chord_span)
+    chord_force, normal_force = strip * np.asarray(cc), strip * np.asarray(cn)
+    moment = -(strip * np.asarray(cm)) @ weights.chord                   # T_y
+    # (F_x, F_z, T_x, T_z): one product-sum over the sections each (module docstring)
+    xz = chord_force @ weights.of_chord_force.T + normal_force @ weights.of_normal_force.T
+    xz = np.moveaxis(xz, -1, 0)
+    total = np.array((xz[0], np.zeros_like(moment), xz[1], xz[2], moment, xz[3]))
+    if not per_section:
+        return total, None
+    sections = np.empty((6,) + np.broadcast_shapes(normal_force.shape, chord_force.shape))
+    sections[[0, 2, 3, 5]] = (weights.of_chord_force.T * chord_force[..., None]
+                              + weights.of_normal_force.T * normal_force[..., None]
+                              ).transpose((-1,) + tuple(range(chord_force.ndim)))
     sections[1] = 0.0
-    sections[2] = chord_force * sin + normal_force * cos
-    sections[3] = y * sections[2]
-    sections[4] = -force * chord * np.asarray(cm)
-    sections[5] = -y * sections[0]
-    return sections.sum(axis=1), sections
+    sections[4] = -strip * weights.chord * np.asarray(cm)
+    return total, sections
 
 
 class SectionInputs:
@@ -284,7 +326,7 @@ class SectionInputs:
         self.speed_of_sound = float(speed_of_sound)
         self.mach_range = mach_range
         self._names = None              # the last message's names and their picks
-        self._picks = None
+        self._velocity = self._picks = None
         self.configure(config)
 
     def configure(self, config):
@@ -301,29 +343,23 @@ class SectionInputs:
         are checked at (None: not checked).
         """
         picks, velocity = self._picks_of(names, len(positions), len(velocities))
-        positions = np.asarray(positions, dtype=float)
+        # one gather from the message's values followed by the constants 0 and NaN
+        values = np.concatenate((positions, velocities, _ZERO_NAN))
+        sample = values[picks]
         if self.config.mode == 'stamped':
-            alpha, mach_, q = (positions[index] if index is not None else
-                               np.full(self.wing.count, math.nan) for index in picks)
-            sample = np.array((alpha, mach_, q))
-            self._check_finite(sample[:2] if self.config.derivative_q else sample,
-                               _STAMPED_ROWS)
+            checked = sample[:2] if self.config.derivative_q else sample
+            if not np.isfinite(checked).all():
+                self._report_nonfinite(checked, _STAMPED_ROWS)
             low, high = self.mach_range
-            self._check_range('mach', mach_, low, high)
-            self._check_limits(alpha, None if self.config.derivative_q else q)
+            self._check_range('mach', sample[1], low, high)
+            self._check_limits(sample[0], None if self.config.derivative_q else sample[2])
             return sample
-        velocities = np.asarray(velocities, dtype=float)
-        pitch, plunge, has_plunge = picks
-        sample = np.zeros((4, self.wing.count))
-        sample[0] = positions[pitch]
-        sample[1] = velocities[pitch] if velocity else math.nan
-        sample[2] = np.where(has_plunge, positions[plunge], 0.0)
-        sample[3] = np.where(has_plunge, velocities[plunge], 0.0) if velocity else math.nan
-        self._check_finite(sample if velocity else sample[::2],
-                           _JOINT_ROWS if velocity else _JOINT_ROWS[::2])
+        checked = sample if velocity else sample[::2]
+        if not np.isfinite(checked).all():
+            self._report_nonfinite(checked, _JOINT_ROWS if velocity else _JOINT_ROWS[::2])
         if mach:
-            self._check_limits(*self.kinematics(sample[0], np.nan_to_num(sample[1]),
-                                                np.nan_to_num(sample[3]), mach))
+            rates = (sample[1], sample[3]) if velocity else (0.0, 0.0)
+            self._check_limits(*self.kinematics(sample[0], rates[0], rates[1], mach))
         return sample
 
     def _picks_of(self, names, position_count, velocity_count):
@@ -331,29 +367,36 @@ class SectionInputs:
         if position_count != len(names) or velocity_count not in (0, len(names)):
             raise InputError(f'{len(names)} names but {position_count} positions and '
                              f'{velocity_count} velocities')
-        if names != self._names:
+        velocity = velocity_count > 0
+        if names != self._names or velocity != self._velocity:
             index = {}
             for position, name in enumerate(names):
                 if index.setdefault(name, position) != position:
                     raise InputError(f'names repeat {name!r}')
-            self._picks = self._build_picks(index)
-            self._names = list(names)
-        return self._picks, velocity_count > 0
+            self._picks = self._build_picks(index, len(names), velocity)
+            self._names, self._velocity = list(names), velocity
+        return self._picks, velocity
 
-    def _build_picks(self, index):
+    def _build_picks(self, index, count, velocity):
+        """Return the (rows, N) indices of a sample into (positions, velocities, 0, NaN).
+
+        Without velocities every rate is NaN (taken from the slopes).
+        """
         wing = self.wing
+        zero = 2 * count if velocity else count
+        nan = zero + 1
         if self.config.mode == 'stamped':
             needed = ('alpha', 'mach') if self.config.derivative_q else ('alpha', 'mach', 'q')
-            picks = []
-            for name in ('alpha', 'mach', 'q'):
+            rows = []
+            for name in _STAMPED_ROWS:
                 wanted = [f'{section}/{name}' for section in wing.names]
                 missing = [w for w in wanted if w not in index]
                 if missing and name in needed:
                     raise InputError(f'inputs lack {len(missing)} names: '
                                      + ', '.join(repr(m) for m in missing[:3])
                                      + (' ...' if len(missing) > 3 else ''))
-                picks.append(None if missing else np.array([index[w] for w in wanted]))
-            return tuple(picks)
+                rows.append([nan] * wing.count if missing else [index[w] for w in wanted])
+            return np.array(rows)
         missing = []
         for kind, joints in (('pitch', wing.pitch_joints), ('plunge', wing.plunge_joints)):
             for section, joint in zip(wing.names, joints):
@@ -362,17 +405,20 @@ class SectionInputs:
         if missing:
             raise InputError('joint_states lack ' + ', '.join(missing[:3])
                              + (f' and {len(missing) - 3} more' if len(missing) > 3 else ''))
-        pitch = np.array([index[joint] for joint in wing.pitch_joints])
-        has_plunge = np.array([bool(joint) for joint in wing.plunge_joints])
-        plunge = np.array([index[joint] if joint else 0 for joint in wing.plunge_joints])
-        return pitch, plunge, has_plunge
 
-    def _check_finite(self, rows, row_names):
-        bad = ~np.isfinite(rows)
-        if bad.any():
-            row, column = np.argwhere(bad)[0]
-            raise InputError(f'{row_names[row]} of section '
-                             f'{self.wing.names[column]!r} = {rows[row, column]}: not finite')
+        def rates(joints):
+            if not velocity:
+                return [nan] * len(joints)
+            return [count + index[joint] if joint else zero for joint in joints]
+        return np.array([[index[joint] for joint in wing.pitch_joints],
+                         rates(wing.pitch_joints),
+                         [index[joint] if joint else zero for joint in wing.plunge_joints],
+                         rates(wing.plunge_joints)])
+
+    def _report_nonfinite(self, rows, row_names):
+        row, column = np.argwhere(~np.isfinite(rows))[0]
+        raise InputError(f'{row_names[row]} of section '
+                         f'{self.wing.names[column]!r} = {rows[row, column]}: not finite')
 
     def _check_range(self, name, values, low, high):
         bad = ~((values >= low) & (values <= high) & (values < 1.0))
@@ -408,8 +454,9 @@ class SectionInputs:
             q = np.zeros(self.wing.count) if self.config.derivative_q else sample[2]
             return sample[0], q, sample[1], None
         theta, theta_dot, _, h_dot = sample
-        alpha, q = self.kinematics(theta, np.nan_to_num(theta_dot), np.nan_to_num(h_dot),
-                                   mach)
+        if math.isnan(theta_dot[0]):                # no velocities in the messages
+            theta_dot = h_dot = 0.0
+        alpha, q = self.kinematics(theta, theta_dot, h_dot, mach)
         return alpha, q, np.full(self.wing.count, float(mach)), None
 
     def between(self, before, after, s, h, mach):
@@ -434,13 +481,14 @@ class SectionInputs:
                 after[0], after[2] * after[1] * rate_scale)
             scale = 1.0 / (mach_ * rate_scale)
             return alpha, alpha_dot * scale, mach_, (alpha_dot, alpha_ddot * scale)
-        theta, theta_dot, theta_ddot = _joint(s, h, before[0], before[1], after[0],
-                                              after[1], cubic)
-        _, h_dot, h_ddot = _joint(s, h, before[2], before[3], after[2], after[3], cubic)
+        # pitch and plunge together: rows (theta, h) of position, rate, acceleration
+        position, rate, acceleration = _joints(s, h, before, after, cubic)
+        theta, theta_dot, h_dot = position[0], rate[0], rate[1]
         alpha, q = self.kinematics(theta, theta_dot, h_dot, mach)
         mach_ = np.full(self.wing.count, float(mach))
-        if theta_ddot is None or h_ddot is None:
+        if acceleration is None:
             return alpha, q, mach_, None
+        theta_ddot, h_ddot = acceleration
         # d/dt of the kinematics at constant V: the rates of the model's cubic hold
         speed = mach * self.speed_of_sound
         alpha_dot = theta_dot - (h_ddot + (self.pitch_axes - 0.25) * self.chords
@@ -450,20 +498,22 @@ class SectionInputs:
     def clip(self, alpha, q):
         """Clip every section's alpha and q to the limits; return (alpha, q, clipped)."""
         config = self.config
-        clipped_alpha = np.clip(alpha, -config.alpha_limit, config.alpha_limit)
-        clipped_q = np.clip(q, -config.q_limit, config.q_limit)
-        clipped = bool((clipped_alpha != alpha).any() or (clipped_q != q).any())
-        return clipped_alpha, clipped_q, clipped
+        if np.abs(alpha).max() <= config.alpha_limit and np.abs(q).max() <= config.q_limit:
+            return alpha, q, False                   # the usual case: two checks
+        return (np.clip(alpha, -config.alpha_limit, config.alpha_limit),
+                np.clip(q, -config.q_limit, config.q_limit), True)
 
 
-def _joint(s, h, p0, d0, p1, d1, cubic) -> Tuple[np.ndarray, np.ndarray, Optional[np.ndarray]]:
-    """Position, rate and acceleration (None: not known) of each section's joint.
+def _joints(s, h, before, after, cubic) -> Tuple[np.ndarray, np.ndarray, Optional[np.ndarray]]:
+    """Positions, rates and accelerations (None: not known) of the pitch and plunge joints.
 
-    Hermite with the joint velocities; else linear (rates from the slope when the
-    messages carry no velocity, else interpolated velocities). A message has
-    velocities for every joint or none.
+    (2, N) arrays, rows theta and h, from two (4, N) samples: Hermite with the
+    joint velocities; else linear (rates from the slope when the messages carry
+    no velocity, else interpolated velocities). A message has velocities for
+    every joint or none.
     """
-    if np.isnan(d0[0]) or np.isnan(d1[0]):
+    p0, d0, p1, d1 = before[0::2], before[1::2], after[0::2], after[1::2]
+    if math.isnan(d0[0, 0]) or math.isnan(d1[0, 0]):
         return (*linear(s, h, p0, p1), None)
     if cubic:
         return hermite(s, h, p0, d0, p1, d1)

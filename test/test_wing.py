@@ -124,11 +124,18 @@ def test_the_wrench_is_the_hand_sum_with_twist_and_lever_arms():
     # a: X = 62.424, Z = 3121.2, T_y = -6242.4 * 0.5 * (-0.02) = 62.424 at y = 1;
     # b (nose up 90 deg): its normal force 1560.6 points along -x, T_y = -39.015, y = -3.
     total, sections = wing_wrench(two, cn=[0.5, 1.0], cc=[0.01, 0.0], cm=[-0.02, 0.1],
-                                  mach=0.3, speed_of_sound=340.0, density=1.2)
+                                  mach=0.3, speed_of_sound=340.0, density=1.2,
+                                  per_section=True)
     expected = (62.424 - 1560.6, 0.0, 3121.2, 1.0 * 3121.2, 62.424 - 39.015,
                 -(1.0 * 62.424 + (-3.0) * (-1560.6)))
     np.testing.assert_allclose(total, expected, rtol=1e-12, atol=1e-9)
     np.testing.assert_allclose(sections.sum(axis=1), total, rtol=1e-14, atol=1e-9)
+    np.testing.assert_allclose(sections[:, 1], (-1560.6, 0.0, 0.0, 0.0, -39.015, -4681.8),
+                               rtol=1e-12, atol=1e-9)
+    steps, _ = wing_wrench(two, cn=[[0.5, 1.0]] * 3, cc=[[0.01, 0.0]] * 3,
+                           cm=[[-0.02, 0.1]] * 3, mach=0.3, speed_of_sound=340.0,
+                           density=1.2)
+    np.testing.assert_allclose(steps, np.array([total] * 3).T, rtol=1e-14)
 
 
 def test_untwisted_sections_sum_the_single_section_wrenches():

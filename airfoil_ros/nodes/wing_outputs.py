@@ -1,0 +1,94 @@
+# Copyright 2026 airfoil_ros developers
+# SPDX-License-Identifier: Apache-2.0
+"""The airloads node's outputs with ``sections``: one message for all, the wrench summed.
+
+Per step (a ``stepping.Step`` whose values are (fields, N) arrays):
+
+- ``airloads``: ``sensor_msgs/JointState`` named ``<section>/<field>`` (section-major,
+  ``wing.field_names``), built as CDR bytes by ``bag.joint_state_template`` (rclpy
+  would convert every name at every publish) and published and logged as those
+  bytes;
+- ``wrench``: ``geometry_msgs/WrenchStamped``, the sum over sections about the
+  frame origin (``wing.wing_wrench``), with ``density`` set and a span > 0;
+- ``section_wrenches`` (``section_wrenches`` parameter): ``JointState`` named
+  ``<section>/force_x`` .. ``<section>/torque_z``, each section's share of it.
+"""
+
+from airfoil_ros.bag.joint_state_template import JointStateTemplate
+from airfoil_ros.interface import AIRLOADS_FRAME
+from airfoil_ros.wing import field_names, flat_values, wing_wrench, WRENCH_FIELDS
+import numpy as np
+from sensor_msgs.msg import JointState
+
+SECTION_WRENCHES_TOPIC = 'section_wrenches'
+
+
+class WingOutputs:
+    """Messages of a wing's steps (see the module docstring).
+
+    Parameters
+    ----------
+    node : AirloadsNode
+        Supplies ``config`` (its ``wing``, ``density``, airfoil) at each step.
+    fields : tuple of str
+        The fields of a section (``AIRLOADS_FIELDS``).
+    qos : QoSProfile
+        Of the outputs.
+    """
+
+    def __init__(self, node, fields, qos):
+        self._node = node
+        wing = node.config.wing
+        self.fields = fields
+        self.names = field_names(wing, fields)
+        self._airloads = JointStateTemplate(self.names, AIRLOADS_FRAME)
+        self._sections_publisher = self._section_wrenches = None
+        if node.parameters.value('section_wrenches'):
+            self._section_wrenches = JointStateTemplate(field_names(wing, WRENCH_FIELDS),
+                                                        AIRLOADS_FRAME)
+            self._sections_publisher = node.create_publisher(
+                JointState, SECTION_WRENCHES_TOPIC, qos)
+        self._log = None
+
+    @property
+    def message_bytes(self):
+        """Bytes of one ``airloads`` message."""
+        return self._airloads.size
+
+    def add_log_topics(self, topics, airloads_topic, qos):
+        """Make ``topics`` (BagWriter topics) log the wing's messages as their bytes."""
+        topics[airloads_topic] = (JointState, qos, None)
+        if self._sections_publisher is not None:
+            topics[self._sections_publisher.topic_name] = (JointState, qos, None)
+
+    def log_to(self, writer):
+        """Log the section wrenches to ``writer`` (the node logs ``airloads``)."""
+        self._log = writer
+
+    def airloads(self, step):
+        """Return the CDR bytes of the step's ``airloads`` message."""
+        return self._airloads(step.instant_ns, flat_values(step.values))
+
+    def beyond(self, alpha, limit):
+        """Return (section name, alpha) of the largest |alpha| when it exceeds ``limit``."""
+        index = int(np.argmax(np.abs(alpha)))
+        if abs(alpha[index]) <= limit:
+            return None
+        return self._node.config.wing.names[index], float(alpha[index])
+
+    def wrench(self, step):
+        """Return the integrated wrench (6,) of a step; publish and log the sections'."""
+        config = self._node.config
+        values = step.values
+        names = self.fields
+        total, sections = wing_wrench(
+            config.wing, values[names.index('cn')], values[names.index('cc')],
+            values[names.index('cm')], values[names.index('mach')],
+            config.airfoil.speed_of_sound, config.density,
+            per_section=self._sections_publisher is not None)
+        if self._sections_publisher is not None:
+            data = self._section_wrenches(step.instant_ns, flat_values(sections))
+            self._sections_publisher.publish(data)
+            if self._log is not None:
+                self._log.put(self._sections_publisher.topic_name, step.instant_ns, data)
+        return total
