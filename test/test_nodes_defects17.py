@@ -6,6 +6,7 @@ Real rclpy and DDS (``rig.Rig``); sim time where the clock is the subject, the t
 thread where the tick's cost is. Counts carry margins: the machine stalls now and then.
 """
 
+import math
 import re
 import signal
 import subprocess
@@ -319,6 +320,78 @@ def test_defect17_02_a_suspended_process_is_a_steady_clock_jump():
                             jumped[0].message).group(1).replace(' ', ''))
     assert 1000 <= skipped <= 3000, jumped[0].message    # 1.5 s at 1 kHz, a stall beside
     assert process.returncode == 0, out
+
+
+def _rss_bytes():
+    with open('/proc/self/status') as stream:
+        return next(int(line.split()[1]) * 1024 for line in stream
+                    if line.startswith('VmRSS:'))
+
+
+@pytest.mark.parametrize('rig', [dict(STAMPED, input_delay=0.02, underrun_policy='hold',
+                                      interpolation='linear')], indirect=True)
+def test_defect17_soak_warnings_jumps_both_ways_and_a_sender_that_stops(rig):
+    # Issue 17's soak, CI-sized, on sim time: a warning on every step (alpha ~ 0.3 rad),
+    # 100 Hz samples into a 1 kHz node (10 periods a tick), a sender that stops 1 s and
+    # resumes, /clock jumps +5 s, +2 s and back -3 s, -1 s. Every instant is accounted
+    # for: published, or skipped by a jump; memory stays flat.
+    rig.set_clock(START_NS)
+    step, published, expected, skipped = 10 * MS, 0, 0, 0
+    rss = None
+
+    def run(steps, samples=True, count=10):
+        nonlocal expected
+        for _ in range(steps):
+            t_ns = rig.now_ns + step
+            if samples:
+                rig.send_sample('inputs', t_ns, STAMPED_INPUT_NAMES,
+                                (0.3 + 0.01 * math.sin(t_ns * 1e-9), MACH, 0.0))
+            rig.tick(periods=10, expect_output=count > 0)
+            expected += count
+
+    def start():
+        # t - input_delay before the first sample: nothing, then its instant only.
+        run(2, count=0)
+        run(1, count=1)
+
+    def jump(seconds):
+        nonlocal expected, skipped
+        target = rig.now_ns + seconds * S
+        if seconds > 0:
+            rig.send_sample('inputs', target, STAMPED_INPUT_NAMES, (0.3, MACH, 0.0))
+            rig.tick(periods=seconds * 1000)
+            expected += 1
+            skipped += seconds * 1000 - 1
+        else:       # the first tick after it restarts the grid and the sample ring ...
+            rig.set_clock(target)
+            run(1, samples=False, count=0)
+            start()                              # ... which then fills as at start-up
+
+    start()
+    expected = 0
+    first = len(rig.airloads)
+    run(50)
+    rss = _rss_bytes()
+    run(150)
+    jump(5)
+    run(100, samples=False)                      # the sender stops for 1 s ...
+    run(100)                                     # ... and resumes
+    jump(-3)
+    run(100)
+    jump(2)
+    run(100)
+    jump(-1)
+    run(100)
+    rig.spin_for(0.1)
+    published = len(rig.airloads) - first
+    # + up to one per backward jump: the tick that finds it may still step on the old
+    # samples (the ring restarts at the next sample).
+    assert expected <= published <= expected + 2, (published, expected)
+    status, values = rig.latest_diagnostics()
+    assert values['clock_jumps_total'] == '4'
+    assert values['instants_skipped_total'] == str(skipped) == '6998'
+    assert rig.node.limited_log.totals['alpha_beyond_attached'] >= published
+    assert abs(_rss_bytes() - rss) < 20 * 2 ** 20
 
 
 # --- 6: diagnostics levels --------------------------------------------------------------
