@@ -209,9 +209,9 @@ def correction_cost_us(instants=20, repeats=200):
                     samples.push(i * ms, tick - 1, (0.1 * math.sin(68.0 * t),
                                                     6.8 * math.cos(68.0 * t), 0.0, 0.0),
                                  50 * ms)
-            start = time.perf_counter_ns()
+            start = time.thread_time_ns()          # CPU time: not the VM's preemptions
             stepper.tick(tick)
-            elapsed = time.perf_counter_ns() - start
+            elapsed = time.thread_time_ns() - start
             if k == 40 + instants:
                 corrections.append(elapsed)
             elif k > 10:
@@ -243,7 +243,8 @@ def run_fidelity_benchmarks(node_rates, motion_rates, duration_s, modes=None,
                'in another process')
     median, p99 = correction_cost_us()
     print_line(f'  a correction of 20 extrapolated instants (stepping.Stepper, in this '
-               f'process): {median:.0f} us median, {p99:.0f} us p99, beyond an ordinary tick')
+               f'process): {median:.0f} us median, {p99:.0f} us p99 of CPU time beyond an '
+               'ordinary tick')
     from airfoil_ros.model import AirfoilParams
     from airfoil_ros.tools.fidelity import discretization_figures
     for node_rate in node_rates:
