@@ -71,3 +71,145 @@ def test_sample_bags_are_the_current_validation_cases(name, tmp_path):
     recorded = read_recording(BAGS / f'{name}.mcap')
     np.testing.assert_allclose(recorded.values[:, 0], case.alpha, rtol=0, atol=1e-15)
     np.testing.assert_allclose(recorded.values[:, 3], case.loads.cn, rtol=0, atol=1e-9)
+
+
+# --- issue 18 item 7: the CLI defects seen as a new user ------------------------------------
+
+def test_defect18_7_replay_and_info_take_several_bags(tmp_path, capfd):
+    bags = [str(BAGS / 'fig8_pitch.mcap'), str(BAGS / 'fig7_plunge.mcap')]
+    assert main(['replay', *bags]) == 0
+    out = capfd.readouterr().out
+    assert out.count('PASS: max error') == 2 and all(f'{bag}: ' in out for bag in bags)
+    assert main(['info', *bags]) == 0
+    assert capfd.readouterr().out.count('files: ') == 2
+    # One bad bag: stated in one line, the others still run, the exit code is the worst.
+    missing = str(tmp_path / 'missing.mcap')
+    assert main(['replay', missing, bags[0]]) == 2
+    captured = capfd.readouterr()
+    assert f'airfoil-ros replay: {missing} does not exist' in captured.err
+    assert 'PASS: max error' in captured.out
+    # One plot file cannot hold several replays: refused before any is run.
+    assert main(['replay', *bags, '--plot', str(tmp_path / 'x.png')]) == 2
+    assert 'one plot file for 2 bags' in capfd.readouterr().err
+
+
+def test_defect18_7_info_into_a_closed_pipe_ends_quietly():
+    # `airfoil-ros info bag | head -1`: the reader goes away before the output is written.
+    import os
+    import subprocess
+    import sys
+    tool = os.path.join(os.path.dirname(sys.executable), 'airfoil-ros')
+    process = subprocess.Popen([tool, 'info', str(BAGS / 'fig8_pitch.mcap')],
+                               stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    process.stdout.close()                   # before the tool has started: no reader left
+    err = process.stderr.read().decode()
+    assert process.wait(timeout=60) == 141   # 128 + SIGPIPE, as cat or ls
+    assert err == ''
+
+
+def _metadata_bag(path, node_parameters, inputs=None):
+    """Write a bag of one tick whose run metadata has ``node_parameters`` (and ``inputs``)."""
+    from dataclasses import asdict
+    import json
+    from airfoil_ros.bag.record import log_topics, run_metadata
+    from airfoil_ros.bag.writer import BagWriter
+    from rclpy.qos import QoSProfile
+    writer = BagWriter(path, log_topics(['/joint_states'], '/airloads', QoSProfile(depth=10)))
+    assert writer.open() is None
+    record = run_metadata(AirfoilParams(), 1000.0, 'steady', 'topic', node_parameters)
+    if inputs is not None:           # the validated InputConfig, as the node logs it
+        record['input_config'] = json.dumps(asdict(inputs))
+    writer.put_metadata('airfoil_ros', record)
+    writer.put('/airloads', 1_000_000, (1_000_000, (0.1, 0.0, 0.4, 0.6, -0.01, 0.06, 0.01)))
+    writer.close(timeout=60)
+    return writer.file_path
+
+
+@pytest.mark.parametrize('changes, expected', [
+    ({'input_mode': 'joint_states', 'input_delay': 0.002, 'underrun_policy': 'wait',
+      'interpolation': 'hermite'},
+     'inputs joint_states (q from the joint velocities), input_delay 0.002 s, '
+     'underrun_policy wait, interpolation hermite'),
+    ({'input_mode': 'stamped', 'input_delay': 0.005, 'q_source': 'derivative'},
+     'inputs stamped (q from the derivative of alpha), input_delay 0.005 s'),
+    ({'input_mode': 'topics'}, "inputs topics (q from the 'q' topic)"),
+], ids=('joint_states', 'stamped-derivative', 'topics'))
+@pytest.mark.parametrize('logged', (False, True), ids=('parameters', 'input-config'))
+def test_defect18_7_info_names_the_input_path(tmp_path, capfd, changes, expected, logged):
+    # `info` said "q from topic" for a joint_states bag and showed neither the input mode
+    # nor the delay. Both the logged InputConfig and (older logs) the parameters give it.
+    from airfoil_ros.nodes.parameters import defaults, input_config
+    values = {**defaults(), **changes}
+    bag = _metadata_bag(tmp_path / 'run.mcap', values,
+                        input_config(values, AirfoilParams()) if logged else None)
+    assert main(['info', str(bag)]) == 0
+    out = capfd.readouterr().out
+    assert expected in out, out
+    assert 'q from topic,' not in out
+
+
+def test_defect18_7_replay_plot_is_against_the_stamps(tmp_path):
+    # Loads published late (underrun_policy wait) are logged later than their stamps:
+    # the plot is against the stamps, where a log-time axis drew kinks.
+    from dataclasses import replace
+    from airfoil_ros.bag.replay import compare
+    from airfoil_ros.tools.bags import plot_replay
+    recording, replayed, _ = compare(BAGS / 'fig8_pitch.mcap')
+    assert recording.loads_stamps_ns is not None
+    late = np.zeros(len(recording.stamps_ns), dtype=np.int64)
+    late[100:200] = np.arange(100, 0, -1) * 100_000          # a burst published late
+    logged_late = replace(recording, stamps_ns=recording.stamps_ns + late)
+    times = plot_replay(tmp_path / 'replay.png', logged_late, replayed)
+    stamps = recording.loads_stamps_ns
+    np.testing.assert_allclose(times, (stamps - stamps[0]) * 1e-9, rtol=0, atol=1e-12)
+    assert (tmp_path / 'replay.png').read_bytes()[:4] == b'\x89PNG'
+
+
+def test_defect18_7_validate_frames_ends_with_the_verdict_its_exit_code_gives(tmp_path,
+                                                                              capsys):
+    # `validate --frames` exited 1 after printing "all cases passed": the last line is
+    # now the one verdict over the cases and the stall-model targets.
+    status = main(['validate', '--frames', '--out', str(tmp_path)])
+    last = capsys.readouterr().out.strip().splitlines()[-1]
+    if status == 0:
+        assert last == 'all cases passed; all stall-model targets met'
+    else:
+        assert status == 1 and last.endswith(': exit 1')
+        assert 'targets missed' in last or 'cases failed' in last
+
+
+# --- issue 17 #14: flutter --section reads what section_node reads ---------------------------
+
+def _section_file(tmp_path, **changes):
+    import yaml
+    from airfoil_ros.tools.processes import config_file
+    document = yaml.safe_load(config_file('sections/hodges_pierce.yaml').read_text())
+    text = yaml.safe_dump(document)
+    for name, value in changes.items():          # written as text: the file a user writes
+        text = '\n'.join(f'    {name}: {value}' if line.strip().startswith(f'{name}:')
+                         else line for line in text.splitlines()) + '\n'
+    path = tmp_path / 'section.yaml'
+    path.write_text(text)
+    return path
+
+
+def test_defect17_14_flutter_section_bad_yaml_is_one_line(tmp_path, capsys):
+    path = tmp_path / 'bad.yaml'
+    path.write_text('/**:\n  ros__parameters:\n    mu: [20\n')
+    assert main(['flutter', '--section', str(path)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f'airfoil-ros flutter: {path}: not valid YAML: ')
+    assert 'internal error' not in err and len(err.strip().splitlines()) == 1
+
+
+@pytest.mark.parametrize('changes, status, expected', [
+    ({'density': '1e-3'}, 0, 'rho = 0.001 kg/m^3'),        # YAML 1.2 float, as rcl reads it
+    ({'mu': '20'}, 0, 'mu = 20,'),                          # an integer, widened
+    ({'density': '-1.0'}, 2, 'density = -1.0'),            # section_node's own limit
+], ids=('density-1e-3', 'integer-mu', 'negative-density'))
+def test_defect17_14_flutter_accepts_what_section_node_accepts(tmp_path, capsys, changes,
+                                                               status, expected):
+    path = _section_file(tmp_path, **changes)
+    assert main(['flutter', '--section', str(path)]) == status
+    captured = capsys.readouterr()
+    assert expected in (captured.out if status == 0 else captured.err)

@@ -280,3 +280,43 @@ def test_demo_refuses_a_duration_that_is_not_positive():
                             capture_output=True, text=True, timeout=60)
     assert result.returncode == 2
     assert 'argument --duration: -1 is not a finite number > 0' in result.stderr
+
+
+def test_defect18_7_flutter_demo_output_and_defect17_16_its_domain():
+    import re
+    # The flutter demo printed "+nan", "the 1 ticks" and a 3 s fit window in a 2.5 s run;
+    # issue 17 #16: it picked its own ROS domain even with ROS_DOMAIN_ID set, so a user
+    # could not watch it. Here a listener on ROS_DOMAIN_ID hears its joint states.
+    domain = 30 + os.getpid() % 10
+    demo = subprocess.Popen([_script('airfoil-ros'), 'demo', '--case', 'flutter',
+                             '--duration', '2.5'], env=dict(os.environ, ROS_DOMAIN_ID=str(domain)),
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    output = []
+    reader = threading.Thread(target=lambda: output.append(demo.stdout.read()))
+    reader.start()
+    context = rclpy.Context()
+    rclpy.init(context=context, domain_id=domain)
+    heard = []
+    try:
+        node = Node('flutter_demo_listener', context=context)
+        node.create_subscription(JointState, 'joint_states', heard.append, 100)
+        executor = SingleThreadedExecutor(context=context)
+        executor.add_node(node)
+        deadline = time.monotonic() + 120
+        while demo.poll() is None and time.monotonic() < deadline:
+            executor.spin_once(timeout_sec=0.05)
+        executor.shutdown()
+        node.destroy_node()
+    finally:
+        context.try_shutdown()
+        if demo.poll() is None:
+            demo.kill()
+        reader.join(timeout=10)
+    text = ''.join(output)
+    assert demo.wait(timeout=10) in (0, 1) and 'Traceback' not in text, text
+    assert len(heard) > 100, text           # joint states at 1 kHz for 2.5 s, on that domain
+    assert 'nan' not in text and not re.search(r'\b1 ticks\b', text), text
+    assert 'with 1 tick of delay' in text, text
+    # The growth fit ends at 3 s, the end of the run or the pitch limit: never past the run.
+    fit_end = float(re.search(r'pitch peaks 0\.1 to ([0-9.]+) s after the kick', text).group(1))
+    assert fit_end <= 2.5 + 1e-9, text

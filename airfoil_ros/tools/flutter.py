@@ -7,7 +7,7 @@ import sys
 from airfoil_ros.model import AirfoilParams
 from airfoil_ros.model.aeroelastic import (
     default_speeds, divergence, eigen_sweep, flutter, k_method_branches,
-    quasi_steady_divergence_speed, TypicalSection,
+    quasi_steady_divergence_speed,
 )
 from airfoil_ros.tools.processes import config_file
 import numpy as np
@@ -17,21 +17,59 @@ AERO_CHOICES = ('ln', 'jones', 'theodorsen')
 
 
 def load_section(path=None):
-    """Read a section YAML (``/**: ros__parameters:`` or a plain mapping).
+    """Read a section YAML (``/**: ros__parameters:`` or a plain mapping) as section_node does.
+
+    Numbers are read as YAML 1.2 and rcl read them (``1e-3`` is a float, not PyYAML's
+    string), and the values are checked by section_node's own parameter table over
+    its defaults, so that the tool and the node accept the same files.
 
     Returns
     -------
     section : TypicalSection
     values : dict
         Every key of the file (``speed_of_sound``, ``speed``, ...).
+
+    Raises
+    ------
+    ValueError
+        The file is not YAML, not a mapping, or a value is out of its range (the
+        message names the file and the value).
     """
     import yaml
+    from airfoil_ros.nodes.section_parameters import section_config, section_defaults
     path = path or config_file(DEFAULT_SECTION)
-    with open(path) as stream:
-        values = yaml.safe_load(stream) or {}
-    if '/**' in values:
-        values = values['/**'].get('ros__parameters', {})
-    return TypicalSection.from_dict(values), values
+    try:
+        with open(path) as stream:
+            values = yaml.load(stream, Loader=_yaml12_loader()) or {}
+    except yaml.YAMLError as error:
+        raise ValueError(f'{path}: not valid YAML: {" ".join(str(error).split())}') from error
+    except UnicodeDecodeError as error:
+        raise ValueError(f'{path}: not a text file ({error.reason})') from error
+    if isinstance(values, dict) and '/**' in values:
+        values = (values['/**'] or {}).get('ros__parameters', {})
+    if not isinstance(values, dict):
+        raise ValueError(f'{path}: expected a mapping of section parameters '
+                         "(or '/**: ros__parameters:'), got {type(values).__name__}")
+    try:
+        section = section_config({**section_defaults(), **values}).section
+    except ValueError as error:
+        raise ValueError(f'{path}: {error}') from error
+    return section, values
+
+
+def _yaml12_loader():
+    """Return a SafeLoader that also reads YAML 1.2 floats (``1e-3``, ``-2E+5``), as rcl does."""
+    import re
+    import yaml
+
+    class Loader(yaml.SafeLoader):
+        pass
+
+    Loader.add_implicit_resolver(
+        'tag:yaml.org,2002:float',
+        re.compile(r'^[-+]?(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)[eE][-+]?[0-9]+$'),
+        list('-+0123456789.'))
+    return Loader
 
 
 def section_airfoil(section, values):

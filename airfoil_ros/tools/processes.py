@@ -3,8 +3,9 @@
 """Starting and stopping the package's nodes from the tools (demo, benchmarks).
 
 ``executable`` finds a console script, ``config_file`` a shipped parameter file,
-``domain_id`` the ROS domain a run uses, ``stop_processes`` ends them with SIGINT
-(as a user's Ctrl-C) and kills what does not stop.
+``domain_id`` the ROS domain a benchmark uses, ``demo_domain_id`` a demo's,
+``stop_processes`` ends them with SIGINT (as a user's Ctrl-C) and kills what does
+not stop.
 """
 
 import os
@@ -42,6 +43,33 @@ def domain_id(first, count):
     Runs of the tools stay apart from each other and from other nodes this way.
     """
     return first + os.getpid() % count
+
+
+# rclpy accepts ROS_DOMAIN_ID 0..232 (the DDS port arithmetic's limit).
+DOMAIN_ID_MAX = 232
+
+
+def demo_domain_id(first=60, count=40):
+    """Return a demo's ROS domain: ``ROS_DOMAIN_ID`` when set, else ``domain_id(first, count)``.
+
+    With ``ROS_DOMAIN_ID`` exported, ``ros2 topic echo /airloads`` in the same shell
+    sees the demo; without it the demo keeps away from other nodes.
+
+    Raises
+    ------
+    ValueError
+        ``ROS_DOMAIN_ID`` is set but is not an integer in 0..232.
+    """
+    text = os.environ.get('ROS_DOMAIN_ID', '').strip()
+    if not text:
+        return domain_id(first, count)
+    try:
+        value = int(text)
+    except ValueError:
+        value = -1
+    if not 0 <= value <= DOMAIN_ID_MAX:
+        raise ValueError(f'ROS_DOMAIN_ID = {text!r}: expected an integer in 0..{DOMAIN_ID_MAX}')
+    return value
 
 
 def stop_processes(processes, timeout=10.0):

@@ -22,7 +22,9 @@ from airfoil_ros.model.aeroelastic import (
 )
 from airfoil_ros.nodes.section_parameters import section_defaults
 from airfoil_ros.tools.flutter import DEFAULT_SECTION, load_section
-from airfoil_ros.tools.processes import config_file, executable, stop_processes
+from airfoil_ros.tools.processes import (
+    config_file, demo_domain_id, executable, stop_processes,
+)
 import numpy as np
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
@@ -79,17 +81,18 @@ def run_loop(speed_ratio, duration_s, mcap_path='', rate_hz=RATE_HZ, print_line=
              domain_id=None):
     """Run the two nodes at ``speed_ratio`` x the loop flutter speed; return the figures.
 
-    ``domain_id``: the ROS domain of the run (default: one of 60 to 99 from the
-    process id, as ``demo`` does, away from other nodes).
+    ``domain_id``: the ROS domain of the run (default: ``ROS_DOMAIN_ID`` when set,
+    else one of 60 to 99 from the process id, away from other nodes).
 
     Returns
     -------
     dict with 'predicted' and 'measured' growth rates [1/s], 'speed', 'loop_speed',
-    'stopped' (the pitch limit was reached), the section_node 'summary' figures,
-    or None when no joint state arrived.
+    'stopped' (the pitch limit was reached), 'fit_end_s' (where the growth fit
+    ends: 3 s or the run's end, whichever is first), the section_node 'summary'
+    figures, or None when no joint state arrived.
     """
     section, airfoil, loop_speed, speed, predicted = loop_prediction(speed_ratio, rate_hz)
-    domain_id = 60 + os.getpid() % 40 if domain_id is None else int(domain_id)
+    domain_id = demo_domain_id() if domain_id is None else int(domain_id)
     environment = dict(os.environ, ROS_DOMAIN_ID=str(domain_id))
     delay = DELAY_TICKS / rate_hz
     airloads_args = ['--ros-args', '--params-file', str(config_file('airloads_node.yaml')),
@@ -136,10 +139,11 @@ def run_loop(speed_ratio, duration_s, mcap_path='', rate_hz=RATE_HZ, print_line=
                 times = np.array(probe.times)
                 window = np.abs(np.array(probe.pitch)[times > now - 0.5])
                 amplitude = window.max() if window.size else math.nan
-                growth = (math.log(amplitude / previous) / 0.5
-                          if previous and amplitude > 0 else math.nan)
+                # The first half second has no earlier amplitude: no growth yet.
+                growth = (f'{math.log(amplitude / previous) / 0.5:+13.3f}'
+                          if previous and amplitude > 0 else f"{'-':>13s}")
                 print_line(f'{now - start:6.1f} {math.degrees(amplitude):22.6g} '
-                           f'{growth:+13.3f} {predicted:+10.3f}')
+                           f'{growth} {predicted:+10.3f}')
                 previous, next_line = amplitude, now + 0.5
     except KeyboardInterrupt:
         pass
@@ -155,9 +159,10 @@ def run_loop(speed_ratio, duration_s, mcap_path='', rate_hz=RATE_HZ, print_line=
     pitch = np.array(probe.pitch)
     limit = section_defaults()['pitch_limit']
     stopped = bool(np.any(np.abs(pitch) >= limit))
-    # The fit window: 0.1 s to 3 s after the kick (or to the pitch limit).
-    usable = (times > 0.1) & (times < (times[np.abs(pitch) >= limit][0] - 0.05
-                                       if stopped else FIT_END_S))
+    # The fit window: 0.1 s to 3 s after the kick (or to the pitch limit, or the end).
+    fit_end = (times[np.abs(pitch) >= limit][0] - 0.05 if stopped
+               else min(FIT_END_S, duration_s))
+    usable = (times > 0.1) & (times < fit_end)
     measured = peak_growth_rate(times[usable], pitch[usable])
     summary = _summary_values(outputs[1])
     # Loads used at a tick are (d + 1) ticks old: the latency to their receipt plus,
@@ -167,10 +172,20 @@ def run_loop(speed_ratio, duration_s, mcap_path='', rate_hz=RATE_HZ, print_line=
                  else DELAY_TICKS)
     return {'predicted': predicted, 'measured': measured, 'speed': speed,
             'loop_speed': loop_speed, 'stopped': stopped, 'summary': summary,
+            'fit_end_s': float(fit_end),
             'effective_delay_ticks': effective,
             'airloads_summary': _summary_values(outputs[0]),
             'predicted_effective': loop_matrices(section, airfoil, speed, rate_hz,
                                                  effective).growth_rate()}
+
+
+def _figure(value, spec, unit):
+    """Format a measured figure, or say it was not measured (too few samples: NaN)."""
+    return format(value, spec) + unit if math.isfinite(value) else 'not measured'
+
+
+def _ticks(count):
+    return f"{count} tick{'' if count == 1 else 's'}"
 
 
 def run_flutter_demo(speed_ratio, duration_s, mcap_path, print_line=print):
@@ -179,17 +194,19 @@ def run_flutter_demo(speed_ratio, duration_s, mcap_path, print_line=print):
     if result is None:
         return 1
     summary = result['summary']
-    print_line(f"growth rate: measured {result['measured']:+.3f} 1/s (pitch peaks 0.1 to "
-               f'{FIT_END_S:g} s after the kick'
+    effective = result['effective_delay_ticks']
+    print_line(f"growth rate: measured {_figure(result['measured'], '+.3f', ' 1/s')} (pitch "
+               f"peaks 0.1 to {result['fit_end_s']:.2f} s after the kick"
                f"{', up to the pitch limit' if result['stopped'] else ''}); predicted "
-               f"{result['predicted']:+.3f} 1/s with {DELAY_TICKS} tick of delay, "
-               f"{result['predicted_effective']:+.3f} 1/s with the "
-               f"{result['effective_delay_ticks']} ticks of the measured median loop latency")
+               f"{result['predicted']:+.3f} 1/s with {_ticks(DELAY_TICKS)} of delay, "
+               f"{result['predicted_effective']:+.3f} 1/s with {_ticks(effective)} of "
+               'delay, the measured median loop latency')
     if summary:
         print_line(f"section_node: {summary.get('ticks', 0):.0f} ticks, "
                    f"{summary.get('missed_ticks', 0):.0f} missed, loop latency (joint stamp "
-                   f"to loads received) p50 {summary.get('loop_latency_p50_us', math.nan):.0f} "
-                   f"us, p99 {summary.get('loop_latency_p99_us', math.nan):.0f} us")
+                   'to loads received) p50 '
+                   f"{_figure(summary.get('loop_latency_p50_us', math.nan), '.0f', ' us')}, "
+                   f"p99 {_figure(summary.get('loop_latency_p99_us', math.nan), '.0f', ' us')}")
     if mcap_path:
         print_line(f'log: {mcap_path}')
     agrees = (result['measured'] > 0) == (result['predicted'] > 0)

@@ -23,13 +23,16 @@ def validate(args):
         failures += not case.passed
     from airfoil_ros.tools.validate.flutter_cases import validate_flutter
     failures += validate_flutter(out)
-    print(f'{failures} of the cases failed' if failures else 'all cases passed')
+    verdict = f'{failures} of the cases failed' if failures else 'all cases passed'
+    missed = 0
     if args.frames:
         from airfoil_ros.tools.validate.stall_cases import validate_frames
         frames_dir = out / 'mcalister'
         frames_dir.mkdir(exist_ok=True)
-        failed_targets = validate_frames(frames_dir)
-        print(f'{failed_targets} stall-model targets missed' if failed_targets
-              else 'all stall-model targets met')
-        failures += failed_targets
-    return 1 if failures else 0
+        missed = validate_frames(frames_dir)
+        verdict += (f'; {missed} stall-model targets missed' if missed
+                    else '; all stall-model targets met')
+    # One verdict, last, that the exit code agrees with (1: a case failed or a target
+    # was missed).
+    print(verdict + (': exit 1' if failures or missed else ''))
+    return 1 if failures or missed else 0
