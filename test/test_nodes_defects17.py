@@ -80,14 +80,16 @@ def test_defect17_01_rate_limited_log_writes_one_line_a_second_with_the_count():
 
 
 @pytest.mark.parametrize('rig', [{'sim_time': False, 'input_mode': 'stamped',
-                                  'input_delay': 0.002, 'input_timeout': 10.0}],
+                                  'input_delay': 0.002, 'input_timeout': 10.0,
+                                  'underrun_policy': 'hold', 'interpolation': 'linear'}],
                          indirect=True)
 def test_defect17_01_a_warning_every_tick_leaves_the_tick_rate(rig):
     # The held sample has alpha = 0.3 rad, beyond alpha_attached_max (15 deg): every
     # step warns. With a throttled rclpy warn per step (~1 ms) a late tick stepping its
-    # missed instants came later still, until 14 ticks were left of 6734 periods; with
-    # the limit before the logger the loop keeps the ticks it has without the warning
-    # (half of them at least: both seconds run under the same load).
+    # missed instants came later still, until 14 ticks were left of 6734 periods (here:
+    # 3 ticks in a second against 822 without the warning); with the limit before the
+    # logger the loop keeps the ticks it has without it. Seconds on this shared VM vary
+    # twofold under load (380 .. 787 ticks without any warning), hence a fifth.
     rosout = []
     rig.io.create_subscription(Log, '/rosout', rosout.append, 100)
 
@@ -101,7 +103,7 @@ def test_defect17_01_a_warning_every_tick_leaves_the_tick_rate(rig):
 
     quiet = ticks_in_a_second(0.05)
     warned = ticks_in_a_second(0.3)
-    assert quiet > 50 and warned >= 0.5 * quiet, (quiet, warned)
+    assert quiet > 50 and warned >= 0.2 * quiet, (quiet, warned)
     assert rig.node.limited_log.totals['alpha_beyond_attached'] >= warned
     lines = [m for m in rosout if m.name == 'airloads_node' and 'exceeds alpha_attached_max'
              in m.msg]
