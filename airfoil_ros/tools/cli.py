@@ -146,6 +146,8 @@ def build_parser():
                      'airloads_node loop at 1 kHz for --duration seconds')
     sub.add_argument('--log', action='store_true',
                      help='MCAP logger throughput and replay speed instead of the model')
+    sub.add_argument('--table', action='store_true',
+                     help='load time and memory of a 10^6-row airfoil table (CSV)')
     sub.add_argument('--set', action='append', metavar='NAME:=VALUE',
                      help='--node: another airloads_node parameter (repeatable)')
     sub.add_argument('--realtime-priority', type=int, default=0,

@@ -23,6 +23,10 @@ def bench(args):
         from airfoil_ros.tools.bench.aeroelastic import run_aeroelastic_benchmarks
         run_aeroelastic_benchmarks(args.duration, args.repeats)
         return 0
+    if args.table:
+        from airfoil_ros.tools.bench.table import run_table_benchmarks
+        run_table_benchmarks(repeats=args.repeats)
+        return 0
     if args.log:
         from airfoil_ros.tools.bench.log import logger_throughput, replay_speed
         rate, size = logger_throughput()
