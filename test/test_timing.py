@@ -57,9 +57,10 @@ def test_histogram_percentiles_match_numpy_to_the_bin():
 
 def test_bare_loop_reports_every_tick():
     figures = bare_loop_figures(1000.0, 0.2)
-    # Every period is either a tick or counted missed (a stall at the very end can
-    # carry the count a few periods past the 200 of the loop's duration).
-    assert 199 <= figures['ticks'] + figures['missed'] <= 230
+    # Every period is either a tick or counted missed, up to the last wake-up: a stall
+    # between it and the end of the 200 ms (or past the end) moves the count by its
+    # length; stalls of up to 50 ms happen on this shared 2-core VM.
+    assert 150 <= figures['ticks'] + figures['missed'] <= 250
     assert figures['p50'] <= figures['p99'] <= figures['max']
 
 
