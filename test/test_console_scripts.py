@@ -214,6 +214,8 @@ def test_joint_states_from_motion_node_give_the_solution_of_the_samples(
     log = tmp_path / 'joints.mcap'
     _drive(probe, ['-p', 'input_mode:=joint_states', '-p', f'input_delay:={delay}',
                    '-p', f'underrun_policy:={policy}', '-p', 'plunge_joint:=plunge',
+                   # linear interpolation: the first-order hold simulate is compared with
+                   '-p', 'interpolation:=linear',
                    '-p', f'mcap_path:={log}'], ['-p', 'output:=joint_states'],
            'joint_states', 3000)
     columns = read_columns(log, ['/airloads', '/joint_states', '/mach'])

@@ -12,6 +12,7 @@ import math
 import sys
 import time
 
+from airfoil_ros.wing import wing_summary
 import numpy as np
 
 
@@ -157,6 +158,9 @@ def _print_run_metadata(data):
     print(f"airfoil_ros {data.get('package_version', '?')}, from tick "
           f"{data.get('from_tick_ns', '?')}: rate {data.get('rate_hz', '?')} Hz, initial "
           f"{data.get('initial', '?')}, {_inputs_text(data)}")
+    sections = wing_summary(data)          # a wing run: its sections, in one line
+    if sections:
+        print(f'  {sections}')
     try:
         params = json.loads(data['airfoil_params'])
         for key, value in params.items():

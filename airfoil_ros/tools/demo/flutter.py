@@ -100,7 +100,9 @@ def run_loop(speed_ratio, duration_s, mcap_path='', rate_hz=RATE_HZ, print_line=
                      '-p', f'pitch_axis:={section.pitch_axis}', '-p', f'chord:={airfoil.chord}',
                      '-p', f'speed_of_sound:={airfoil.speed_of_sound}',
                      '-p', f'input_delay:={delay}', '-p', f'rate_hz:={rate_hz}',
-                     '-p', 'publish_separate:=false']
+                     '-p', 'publish_separate:=false',
+                     # the loop model holds the loads first-order, as linear interpolation
+                     '-p', 'interpolation:=linear']
     if mcap_path:
         airloads_args += ['-p', f'mcap_path:={mcap_path}']
     section_args = ['--ros-args', '--params-file', str(config_file(DEFAULT_SECTION)),
