@@ -373,13 +373,17 @@ class AlignedInputs:
         A stamped mode.
     airfoil : AirfoilParams
         Chord and speed of sound for the kinematics and q = alpha_dot c / V.
+    sections : wing.SectionInputs, optional
+        A wing: the samples are its (rows, N) arrays, and the inputs at an
+        instant each section's, as (N,) arrays (one stamp and instant for all).
     """
 
-    def __init__(self, config, airfoil):
+    def __init__(self, config, airfoil, sections=None):
         if not config.stamped:
             raise InputConfigError(f'mode = {config.mode!r}: AlignedInputs takes the '
                                    f'stamped modes {INPUT_MODES[1:]}')
         self.config, self.airfoil = config, airfoil
+        self.sections = sections
         self.samples = SampleBuffer(config.horizon_ns)
         self.mach = HeldValue()
         self.pending = deque()      # wait: (instant, tick) not stepped yet [ns]
@@ -401,12 +405,12 @@ class AlignedInputs:
         """Return the configuration's input delay [ns]."""
         return self.config.delay_ns
 
-    def configure(self, config, airfoil):
+    def configure(self, config, airfoil, sections=None):
         """Take a new configuration (same mode and delay: those are fixed at start-up).
 
-        The samples stay.
+        The samples stay (a wing's: same sections).
         """
-        self.config, self.airfoil = config, airfoil
+        self.config, self.airfoil, self.sections = config, airfoil, sections
         self.samples.horizon_ns = config.horizon_ns
 
     def due(self, tick_ns, periods=1, period_ns=0):
@@ -479,10 +483,13 @@ class AlignedInputs:
             reach = self.config.extrapolation_limit_ns if policy == 'extrapolate' else 0
             t_ns -= beyond - min(beyond, reach)
         alpha, q, mach, rates = self._inputs(t_ns, known_ns, newest)
-        config = self.config
-        clipped_alpha = min(max(alpha, -config.alpha_limit), config.alpha_limit)
-        clipped_q = min(max(q, -config.q_limit), config.q_limit)
-        clipped = clipped_alpha != alpha or clipped_q != q
+        if self.sections is not None:
+            clipped_alpha, clipped_q, clipped = self.sections.clip(alpha, q)
+        else:
+            config = self.config
+            clipped_alpha = min(max(alpha, -config.alpha_limit), config.alpha_limit)
+            clipped_q = min(max(q, -config.q_limit), config.q_limit)
+            clipped = clipped_alpha != alpha or clipped_q != q
         if clipped or beyond > reach:       # held or clipped: the rates do not apply
             rates = None
         return clipped_alpha, clipped_q, mach, max(beyond, 0), clipped, rates
@@ -526,6 +533,8 @@ class AlignedInputs:
         """Return (alpha, q, mach, rates) at ``t_ns`` (rates: see ``inputs_at``)."""
         config, params = self.config, self.airfoil
         samples = self.samples
+        if self.sections is not None:
+            return self._section_inputs(t_ns, known_ns, newest)
         if newest == samples.start:                 # one sample: held, no slopes
             values = samples.values[newest]
             if config.mode == 'stamped':
@@ -566,6 +575,16 @@ class AlignedInputs:
         alpha_dot = theta_dot - (h_ddot + (config.pitch_axis - 0.25) * params.chord
                                  * theta_ddot) / speed
         return alpha, q, mach, (alpha_dot, theta_ddot * params.chord / speed)
+
+    def _section_inputs(self, t_ns, known_ns, newest):
+        """Return a wing's (alpha, q, mach, rates) at ``t_ns``: (N,) arrays (``wing``)."""
+        samples, sections = self.samples, self.sections
+        mach = (self.config.fixed_mach or self.mach.value_at(known_ns)
+                if self.config.mode == 'joint_states' else None)
+        if newest == samples.start:
+            return sections.held(samples.values[newest], mach)
+        before, after, s, h = self._interval(t_ns, newest)
+        return sections.between(before, after, s, h, mach)
 
     @staticmethod
     def _joint(s, h, p0, d0, p1, d1, cubic):

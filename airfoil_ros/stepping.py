@@ -27,7 +27,10 @@ from typing import NamedTuple, Optional
 
 from airfoil_ros.inputs import AlignedInputs, InputConfig
 from airfoil_ros.model import AirfoilParams, ModelInputError
+from airfoil_ros.model.batch import BatchModel
 from airfoil_ros.model.stall import build_model, StallParams
+from airfoil_ros.wing import SectionInputs, WingConfig
+import numpy as np
 
 # Instants a correction re-steps at most (100 instants: ~1 ms of CPU at 1 kHz); an
 # underrun longer than that keeps its extrapolated state (counted).
@@ -46,13 +49,18 @@ def step_periods(interval_ns, period_ns):
 
 @dataclass(frozen=True)
 class RunConfig:
-    """What a tick needs: model parameters, rate, initial condition, stall, input path."""
+    """What a tick needs: model parameters, rate, initial condition, stall, input path.
+
+    ``wing``: the sections stepped together (``model.batch.BatchModel``; each
+    section's chord and pitch axis, the other airfoil parameters shared), or None.
+    """
 
     airfoil: AirfoilParams
     rate_hz: float
     initial: str
     inputs: InputConfig
     stall: Optional[StallParams]
+    wing: Optional[WingConfig] = None
 
     @property
     def period_ns(self):
@@ -60,8 +68,28 @@ class RunConfig:
         return round(1e9 / self.rate_hz)
 
 
+def build_run_model(run, dt):
+    """Return the model of ``run``: ``build_model``'s, or a wing's BatchModel."""
+    if run.wing is None:
+        return build_model(run.airfoil, dt, run.initial, run.stall)
+    return BatchModel(run.airfoil, dt, run.initial, chords=run.wing.chords,
+                      pitch_axes=run.wing.pitch_axes)
+
+
+def _section_inputs(run):
+    """Return the wing part of the input alignment (``wing.SectionInputs``), or None."""
+    if run.wing is None:
+        return None
+    return SectionInputs(run.wing, run.airfoil.speed_of_sound, run.inputs,
+                         run.airfoil.mach_range)
+
+
 class Step(NamedTuple):
-    """One stepped instant: its stamp, (alpha, q, mach, cn, cm, cc, cd, ...) and input age."""
+    """One stepped instant: its stamp, its values and input age.
+
+    ``values``: (alpha, q, mach, cn, cm, cc, cd, ...) floats, or for a wing the
+    (fields, N) array of them, one column a section.
+    """
 
     instant_ns: int
     values: tuple
@@ -89,8 +117,9 @@ class Stepper:
 
     def __init__(self, run, lock=None):
         self.run = run
-        self.model = build_model(run.airfoil, 1.0 / run.rate_hz, run.initial, run.stall)
-        self.aligned = AlignedInputs(run.inputs, run.airfoil) if run.inputs.stamped else None
+        self.model = build_run_model(run, 1.0 / run.rate_hz)
+        self.aligned = AlignedInputs(run.inputs, run.airfoil, _section_inputs(run)) if (
+            run.inputs.stamped) else None
         self.lock = lock if lock is not None else nullcontext()
         self.period_ns = run.period_ns
         self.last_instant = None
@@ -158,17 +187,17 @@ class Stepper:
     def _configure(self, run):
         """Take ``run``; return the new rate when it changed, else None."""
         old, self.run = self.run, run
-        if (run.airfoil, run.rate_hz, run.initial, run.stall) != (
-                old.airfoil, old.rate_hz, old.initial, old.stall):
+        if (run.airfoil, run.rate_hz, run.initial, run.stall, run.wing) != (
+                old.airfoil, old.rate_hz, old.initial, old.stall, old.wing):
             state = self.model.state
-            self.model = build_model(run.airfoil, self.model.dt, run.initial, run.stall)
+            self.model = build_run_model(run, self.model.dt)
             try:
                 self.model.state = state
             except ModelInputError:      # last Mach outside the new range: start over
                 self.model.reset()
             self._drop_checkpoint()
         if self.aligned is not None:
-            self.aligned.configure(run.inputs, run.airfoil)
+            self.aligned.configure(run.inputs, run.airfoil, _section_inputs(run))
         self.period_ns = run.period_ns
         return run.rate_hz if run.rate_hz != old.rate_hz else None
 
@@ -229,7 +258,10 @@ class Stepper:
             self.last_step_error = f'step rejected: {error}'
             return None
         self.last_step_error = None         # stepping again: the reason is gone
-        if not all(map(_finite, (*loads, *model.state.z))):
+        # A wing: every lag enters C_N or C_M with a weight that is not zero (batch.py's
+        # output rows), so finite loads are a finite state.
+        if not (all(map(_finite, (*loads, *model.state.z))) if self.run.wing is None
+                else np.isfinite(loads).all()):
             model.state = good_state        # never publish nor keep a poisoned state
             counts['states_restored'] += 1
             return None
@@ -246,6 +278,10 @@ class Stepper:
             if len(self._provisional) > CORRECTION_CAPACITY:
                 counts['corrections_abandoned'] += 1
                 self._drop_checkpoint()
+        if self.run.wing is not None:
+            values = np.empty((3 + len(loads), alpha.size))   # (fields, sections)
+            values[0], values[1], values[2], values[3:] = alpha, q, mach, loads
+            return Step(instant, values, beyond)
         values = (alpha, q, mach, *loads)
         extra = getattr(model, 'extra_values', None)
         if extra is not None:

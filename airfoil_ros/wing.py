@@ -260,10 +260,10 @@ def wing_wrench(wing, cn, cc, cm, mach, speed_of_sound, density, per_section=Fal
     ----------
     wing : WingConfig
         The sections (chords, spans, twists, positions).
-    cn, cc, cm : (..., N) array_like
+    cn, cc, cm : (N,) or (T, N) array_like
         Each section's normal-force, chord-force and quarter-chord moment
-        coefficients [-] (e.g. (T, N): T steps).
-    mach : (..., N) array_like or float
+        coefficients [-] (at one step, or at T steps).
+    mach : (N,) or (T, N) array_like or float
         Mach number of each section [-].
     speed_of_sound, density : float
         a [m/s] and rho [kg/m^3].
@@ -272,9 +272,9 @@ def wing_wrench(wing, cn, cc, cm, mach, speed_of_sound, density, per_section=Fal
 
     Returns
     -------
-    total : (6, ...) ndarray
+    total : (6,) or (6, T) ndarray
         force x, y, z [N], torque x, y, z [N m] (``WRENCH_FIELDS``), about the origin.
-    sections : (6, ..., N) ndarray or None
+    sections : (6, N) or (6, T, N) ndarray or None
         Each section's force and torque about the origin (lever arm included).
     """
     weights = wing.wrench_weights
@@ -285,7 +285,7 @@ def wing_wrench(wing, cn, cc, cm, mach, speed_of_sound, density, per_section=Fal
     moment = -(strip * np.asarray(cm)) @ weights.chord                   # T_y
     # (F_x, F_z, T_x, T_z): one product-sum over the sections each (module docstring)
     xz = chord_force @ weights.of_chord_force.T + normal_force @ weights.of_normal_force.T
-    xz = np.moveaxis(xz, -1, 0)
+    xz = xz.T                                   # (4,) or (4, T)
     total = np.array((xz[0], np.zeros_like(moment), xz[1], xz[2], moment, xz[3]))
     if not per_section:
         return total, None
@@ -457,14 +457,15 @@ class SectionInputs:
         if math.isnan(theta_dot[0]):                # no velocities in the messages
             theta_dot = h_dot = 0.0
         alpha, q = self.kinematics(theta, theta_dot, h_dot, mach)
-        return alpha, q, np.full(self.wing.count, float(mach)), None
+        return alpha, q, float(mach), None
 
     def between(self, before, after, s, h, mach):
         """(alpha, q, mach, rates) at fraction ``s`` of an interval of ``h`` seconds.
 
         As ``AlignedInputs``' single section, on (N,) arrays: ``mach`` is the
-        ``joint_states`` Mach number (unused by ``stamped``); ``rates`` are the
-        (alpha_dot [rad/s], q_dot [1/s]) arrays of the model's cubic hold, or None.
+        ``joint_states`` Mach number (unused by ``stamped``), returned as that
+        float (``stamped``: each section's); ``rates`` are the (alpha_dot [rad/s],
+        q_dot [1/s]) arrays of the model's cubic hold, or None.
         """
         cubic = self.config.interpolation == 'hermite'
         if self.config.mode == 'stamped':
@@ -485,7 +486,7 @@ class SectionInputs:
         position, rate, acceleration = _joints(s, h, before, after, cubic)
         theta, theta_dot, h_dot = position[0], rate[0], rate[1]
         alpha, q = self.kinematics(theta, theta_dot, h_dot, mach)
-        mach_ = np.full(self.wing.count, float(mach))
+        mach_ = float(mach)         # one Mach for all: the model's cached path
         if acceleration is None:
             return alpha, q, mach_, None
         theta_ddot, h_ddot = acceleration

@@ -61,9 +61,11 @@ def test_wrong_types_and_values_are_refused_naming_them(name, value, match):
 
 def test_every_parameter_has_one_ros_type():
     for spec in PARAMETERS:
-        expected = Parameter.Type.DOUBLE_ARRAY if spec.table else (
+        expected = Parameter.Type.DOUBLE_ARRAY if spec.table or spec.array else (
+            Parameter.Type.STRING_ARRAY if spec.strings else
             Parameter.Type.from_parameter_value(spec.default))
         assert expected != Parameter.Type.BYTE_ARRAY, spec.name
+        assert spec.ros_type == expected, spec.name
 
 
 @pytest.mark.parametrize('given, expected, value', (

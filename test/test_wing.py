@@ -178,7 +178,7 @@ def test_a_rigid_twisted_wing_equals_one_aligned_section_each():
         alpha, q, mach, _, _, rates = single.inputs_at(int(0.4 * MS), 2 * MS)
         assert got[0][index] == pytest.approx(alpha, rel=1e-14, abs=1e-15)
         assert got[1][index] == pytest.approx(q, rel=1e-14, abs=1e-15)
-        assert got[2][index] == mach
+        assert got[2] == mach
         assert got[3][0][index] == pytest.approx(rates[0], rel=1e-13)
         assert got[3][1][index] == pytest.approx(rates[1], rel=1e-13)
 

@@ -10,6 +10,7 @@ import struct
 
 from airfoil_ros import __version__
 from airfoil_ros.bag.rosbag2 import TemplateSerializer
+from airfoil_ros.wing import METADATA_KEY as WING_KEY
 from geometry_msgs.msg import WrenchStamped
 from rclpy.serialization import serialize_message
 from sensor_msgs.msg import JointState
@@ -100,7 +101,7 @@ def log_topics(input_topics, airloads_topic, qos, wrench_topic=None, fields=AIRL
 
 
 def run_metadata(airfoil, rate_hz, initial, q_source, node_parameters, from_tick_ns=0,
-                 stall=None, inputs=None):
+                 stall=None, inputs=None, wing=None):
     """Build the ``airfoil_ros`` metadata record: everything a replay needs.
 
     ``stall`` (StallParams or None, fixed for a run) is stored whole (its
@@ -108,7 +109,8 @@ def run_metadata(airfoil, rate_hz, initial, q_source, node_parameters, from_tick
     (``from_tick_ns`` 0), so a replay rebuilds the stall model the run used without
     the table file; later records (parameter changes) refer to it, so that a
     large table is not written again at every change. ``inputs`` is the
-    validated ``InputConfig`` of the input path.
+    validated ``InputConfig`` of the input path, ``wing`` the ``WingConfig`` of
+    the sections (``wing_config``; absent for a single section).
     """
     record = {
         'package_version': __version__, 'from_tick_ns': str(from_tick_ns),
@@ -122,4 +124,6 @@ def run_metadata(airfoil, rate_hz, initial, q_source, node_parameters, from_tick
         record['stall_params'] = json.dumps(None if stall is None else stall.to_dict())
     if inputs is not None:
         record['input_config'] = json.dumps(inputs.to_dict())
+    if wing is not None:
+        record[WING_KEY] = json.dumps(wing.to_dict())
     return record

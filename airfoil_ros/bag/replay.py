@@ -31,6 +31,7 @@ from airfoil_ros.model.loads import section_wrench
 from airfoil_ros.model.stall import simulate_stall, StallParams
 from airfoil_ros.nodes.parameters import defaults, input_config
 from airfoil_ros.stepping import RunConfig, Stepper
+from airfoil_ros.wing import logged_wing, section_fields, wing_wrench
 import numpy as np
 
 LOAD_NAMES = ('cn', 'cm', 'cc', 'cd')
@@ -75,7 +76,8 @@ def run_config(config, first):
               else input_config(node_parameters(config)))
     return RunConfig(airfoil=_airfoil(config), rate_hz=float(config['rate_hz']),
                      initial=config['initial'], inputs=inputs,
-                     stall=_stall_params(config if 'stall_params' in config else first))
+                     stall=_stall_params(config if 'stall_params' in config else first),
+                     wing=logged_wing(config))
 
 
 def find_topic(names, name, namespace=None):
@@ -136,7 +138,8 @@ def replay_run(recording):
     """Re-run every logged tick through ``stepping.Stepper``, as the node ran it.
 
     Returns (inputs, loads): (N, 3) alpha, q, mach and (N, 4) cn, cm, cc, cd per
-    logged step, NaN where the replay gave no step. Each tick takes the
+    logged step, NaN where the replay gave no step; a wing's are (N, 3, sections)
+    and (N, 4, sections). Each tick takes the
     configuration changes and resets logged at it and sees the samples received
     before it (their log times); in the stamped modes it steps the instants it
     logged (so ``wait``'s late instants are its own), and extrapolation, the
@@ -154,8 +157,9 @@ def replay_run(recording):
     for row, tick in enumerate(ticks):
         rows_of.setdefault(tick, []).append(row)
     feed = _SampleFeed(recording, stepper.aligned, first)
-    inputs = np.full((len(ticks), 3), np.nan)
-    loads = np.full((len(ticks), 4), np.nan)
+    sections = () if stepper.run.wing is None else (stepper.run.wing.count,)
+    inputs = np.full((len(ticks), 3) + sections, np.nan)
+    loads = np.full((len(ticks), 4) + sections, np.nan)
     resets, jumps = set(recording.resets), set(recording.jumps)
     for tick in sorted(set(rows_of) | set(runs) | resets | jumps):
         feed.until(tick)
@@ -186,7 +190,7 @@ class _SampleFeed:
             self.samples, self.receives, self.mach = [], [], []
             return
         self.samples, self.receives = _samples(recording, node_parameters(config),
-                                               aligned.config)
+                                               aligned.config, aligned.sections)
         mach = recording.inputs.get('mach')
         self.mach = (list(zip(mach.log_ns.tolist(), mach.position[:, 0].tolist()))
                      if mach is not None else [])
@@ -214,8 +218,22 @@ def _instants(recording):
     return recording.stamps_ns if stamps is None else stamps
 
 
-def _samples(recording, values, config):
-    """Return the logged stamped samples as (stamp, values tuple) and receive times."""
+def _samples(recording, values, config, sections=None):
+    """Return the logged stamped samples as (stamp, values tuple) and receive times.
+
+    A wing's (``sections``, a ``wing.SectionInputs``) are its sample arrays.
+    """
+    if sections is not None:
+        columns = recording.inputs.get('inputs' if recording.mode == 'stamped'
+                                       else 'joint_states')
+        if columns is None:
+            raise BagError(f'{recording.topic}: the bag holds no logged {recording.mode} '
+                           'inputs')
+        velocity = columns.velocity
+        rows = [sections.sample(columns.names, columns.position[row],
+                                () if velocity is None or np.isnan(velocity[row]).all()
+                                else velocity[row]) for row in range(len(columns.log_ns))]
+        return list(zip(columns.stamp_ns.tolist(), rows)), columns.log_ns.tolist()
     if recording.mode == 'stamped':
         columns = recording.inputs.get('inputs')
         needed = ('alpha', 'mach') if config.derivative_q else ('alpha', 'mach', 'q')
@@ -277,16 +295,26 @@ def compare(path, namespace=None):
         inputs, replayed = recording.values[:, :3], replay_loads(recording)
     else:
         inputs, replayed = replay_run(recording)
+    recorded = recording_values(recording)
     errors = {}
     if recording.mode != 'topics':
         for column, name in enumerate(INPUT_NAMES):
-            errors[name] = _error(inputs[:, column] - recording.values[:, column])
+            errors[name] = _error(inputs[:, column] - recorded[:, column])
     for column, name in enumerate(LOAD_NAMES):
-        errors[name] = _error(replayed[:, column] - recording.values[:, 3 + column])
+        errors[name] = _error(replayed[:, column] - recorded[:, 3 + column])
     wrench = _wrench_error(path, recording, replayed)
     if wrench is not None:
         errors['wrench'] = wrench
     return recording, replayed, errors
+
+
+def recording_values(recording):
+    """Return the logged values by field: (N, fields), a wing's (N, fields, sections)."""
+    wing = logged_wing(recording.configs[0][1])
+    if wing is None:
+        return recording.values
+    return section_fields(recording.values, wing.count,
+                          recording.values.shape[1] // wing.count)
 
 
 def _wrench_error(path, recording, replayed):
@@ -318,10 +346,19 @@ def _wrench_error(path, recording, replayed):
     changes = sorted(recording.configs, key=lambda item: item[0])
     starts = np.array([start for start, _ in changes])
     active = np.maximum(np.searchsorted(starts, recording.stamps_ns[rows], 'right') - 1, 0)
+    cn, cm, cc = (replayed[rows, LOAD_NAMES.index(name)] for name in ('cn', 'cm', 'cc'))
+    if logged_wing(changes[0][1]) is not None:
+        mach = recording_values(recording)[rows, INPUT_NAMES.index('mach')]
+        expected = np.empty_like(recorded)
+        for index, (_, data) in enumerate(changes):     # each configuration's wing
+            chosen = active == index
+            expected[chosen] = wing_wrench(
+                logged_wing(data), cn[chosen], cc[chosen], cm[chosen], mach[chosen],
+                _airfoil(data).speed_of_sound, node_parameters(data)['density'])[0].T
+        return _error(expected - recorded)
     settings = np.array([(node_parameters(data)['density'], node_parameters(data)['span'],
                           _airfoil(data).chord, _airfoil(data).speed_of_sound)
                          for _, data in changes])[active]
-    cn, cm, cc = (replayed[rows, LOAD_NAMES.index(name)] for name in ('cn', 'cm', 'cc'))
     expected = np.column_stack(np.broadcast_arrays(*section_wrench(
         cn, cc, cm, recording.values[rows, INPUT_NAMES.index('mach')], settings[:, 3],
         settings[:, 0], settings[:, 2], settings[:, 1])))

@@ -31,8 +31,10 @@ from airfoil_ros.nodes.parameter_spec import ParameterTable
 from airfoil_ros.nodes.parameters import node_config, PARAMETERS
 from airfoil_ros.nodes.rate_limited_log import RateLimitedLog
 from airfoil_ros.nodes.ticker import Ticker
+from airfoil_ros.nodes.wing_outputs import WingOutputs
 from airfoil_ros.stepping import Stepper
 from airfoil_ros.timing import Histogram
+from airfoil_ros.wing import check_layout
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import WrenchStamped
 from rclpy.node import Node
@@ -50,8 +52,9 @@ class AirloadsNode(Node):
 
     def __init__(self, **kwargs):
         super().__init__('airloads_node', **kwargs)
-        self.parameters = ParameterTable(self, PARAMETERS, node_config)
-        self.config = self.parameters.config
+        self._started = None                # the start-up config, once declared
+        self.parameters = ParameterTable(self, PARAMETERS, self._validate)
+        self.config = self._started = self.parameters.config
         self.parameters.on_change(self._apply_parameters)
         # The tick itself (model, input alignment, corrections): the code replay runs.
         self.stepper = Stepper(self.config.run, lock=threading.Lock())
@@ -66,8 +69,10 @@ class AirloadsNode(Node):
         self._lateness_total = Histogram()
         self._lateness_window, self._lateness_spare = Histogram(), Histogram()
         self._latency_total = Histogram()
+        self._work_total = Histogram()      # a tick's step, messages and log hand-over
         self._last_tick_ns = 0
         self._log = None
+        self._wing = None
         # Every warning or error of the tick and input paths goes through this limit.
         self.limited_log = RateLimitedLog(self.get_logger())
         self._ticker = Ticker(
@@ -109,11 +114,17 @@ class AirloadsNode(Node):
         self.create_service(Trigger, RESET_SERVICE, self._on_reset, qos_profile=QoSProfile(
             depth=RESET_QUEUE, reliability=ReliabilityPolicy.RELIABLE))
         self._message = airloads_message(0, (), self._fields)
+        self.airloads_topic = self._airloads_pub.topic_name
+        if self.config.wing is not None:
+            self._wing = WingOutputs(self, self._fields, output_qos)
         self._open_log(output_qos)
         self._scalar = Float64()
         self._ticker.start()
         sim_time = self.get_parameter('use_sim_time').value
+        wing = self.config.wing
         self.get_logger().info(
+            (f'{wing.count} sections ({self._wing.message_bytes} bytes an airloads '
+             'message), ' if wing is not None else '') +
             f'stepping at {self.config.rate_hz:g} Hz '
             f"({'ROS timer' if self._ticker.source == 'timer' else 'tick thread'}"
             f"{', sim time' if sim_time else ''}); waiting for inputs")
@@ -128,6 +139,8 @@ class AirloadsNode(Node):
                             self._fields)
         topics[self._diagnostics_pub.topic_name] = (DiagnosticArray, QoSProfile(depth=10),
                                                     None)
+        if self._wing is not None:
+            self._wing.add_log_topics(topics, self._airloads_pub.topic_name, qos)
         self._log = BagWriter(path, topics, self.get_parameter('log_queue').value,
                               self.get_parameter('log_flush_period').value)
         self._log_airloads_topic = self._airloads_pub.topic_name
@@ -136,6 +149,8 @@ class AirloadsNode(Node):
             self.get_logger().error(f'MCAP logging off: {error}; streaming continues')
             return
         self._inputs.log_to(self._log)
+        if self._wing is not None:
+            self._wing.log_to(self._log)
         self._log_configuration(None)
         if self._log.notice:                  # the asked-for name was taken: say so loudly
             self.get_logger().warn(self._log.notice)
@@ -146,9 +161,16 @@ class AirloadsNode(Node):
         self._log.put_metadata('airfoil_ros', run_metadata(
             self.config.airfoil, self.config.rate_hz, self.config.initial,
             self.config.q_source, self.parameters.values(), tick_ns or 0, self.config.stall,
-            self.config.inputs))
+            self.config.inputs, self.config.wing))
 
     # --- parameters -------------------------------------------------------------------
+
+    def _validate(self, values):
+        """``parameters.node_config``; after start-up the wing's names stay as they were."""
+        config = node_config(values)
+        if self._started is not None:
+            check_layout(self._started.wing, config.wing)
+        return config
 
     def _apply_parameters(self, config):
         # Runs in the executor; the tick source picks the new configuration up at
@@ -199,9 +221,11 @@ class AirloadsNode(Node):
 
     def _tick(self, periods, lateness_ns, tick_ns):
         """Advance the model ``periods`` periods and publish; return a new period or None."""
+        started = time.monotonic_ns()
         rate_hz = self.config.rate_hz
         config = self._take_pending(tick_ns) if self._pending_config is not None else None
         self._step_and_publish(periods, lateness_ns, tick_ns, config)
+        self._work_total.add(time.monotonic_ns() - started)
         if config is not None and config.rate_hz != rate_hz:
             return config.period_ns
         return None
@@ -252,6 +276,9 @@ class AirloadsNode(Node):
 
     def _publish_step(self, step, tick_ns):
         """Log one step of the Stepper and publish its loads."""
+        if self._wing is not None:
+            self._publish_wing_step(step, tick_ns)
+            return
         counts = self._counts
         stamp_ns, values = step.instant_ns, step.values
         alpha, mach = values[0], values[2]
@@ -288,6 +315,26 @@ class AirloadsNode(Node):
                 self.config.airfoil.chord, self.config.span))
         counts['published'] += 1
 
+    def _publish_wing_step(self, step, tick_ns):
+        """Log one step of every section and publish it (``nodes.wing_outputs``)."""
+        wing, config = self._wing, self.config
+        beyond = wing.beyond(step.values[0], config.alpha_attached_max)
+        if beyond is not None:
+            self._counts['alpha_beyond_attached'] += 1
+            self.limited_log.warn('alpha_beyond_attached', lambda: (
+                f'|alpha| = {abs(beyond[1]):.4f} rad of section {beyond[0]!r} exceeds '
+                f'alpha_attached_max = {config.alpha_attached_max:.4f} rad: attached-flow '
+                'model, no stall'))
+        data = wing.airloads(step)
+        if self._log is not None:             # every step is logged, published or not
+            self._log.put(self._log_airloads_topic, tick_ns, data)
+        if self._inputs.stale and config.stale_policy == 'stop':
+            return
+        self._airloads_pub.publish(data)
+        if config.wrench:
+            self._publish_wrench(step.instant_ns, wing.wrench(step))
+        self._counts['published'] += 1
+
     def _publish_wrench(self, stamp_ns, wrench):
         message = self._wrench
         set_stamp(message.header.stamp, stamp_ns)
@@ -313,6 +360,8 @@ class AirloadsNode(Node):
             'lateness_max_us': total.max_ns / 1000,
             'latency_p50_us': latency.percentile_us(50),
             'latency_p99_us': latency.percentile_us(99),
+            'tick_work_p50_us': self._work_total.percentile_us(50),
+            'tick_work_p99_us': self._work_total.percentile_us(99),
         }
 
     def diagnostic_values(self):
@@ -331,6 +380,9 @@ class AirloadsNode(Node):
             'states_restored': self._counts['states_restored'],
             'logger': self._log.status() if self._log else 'off',
         }
+        if self._wing is not None:
+            values['sections'] = self.config.wing.count
+            values['airloads_bytes'] = self._wing.message_bytes
         if self.config.stall is not None:      # the count is of alpha beyond the table
             values['alpha_beyond_table_ticks'] = values.pop('alpha_beyond_attached_ticks')
             values['stall_onsets'] = self._model.onsets

@@ -141,7 +141,11 @@ class InputSubscriptions:
             return value
         stamp_ns = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
         aligned = self.aligned
-        if self.mode == 'stamped':
+        if aligned.sections is not None:        # a wing: one sample of every section
+            mach = (aligned.config.fixed_mach or aligned.mach.value_at(receive_ns + 1)
+                    if self.mode == 'joint_states' else None)
+            sample = aligned.sections.sample(msg.name, msg.position, msg.velocity, mach)
+        elif self.mode == 'stamped':
             sample = stamped_sample(msg.name, msg.position, msg.velocity,
                                     aligned.config.derivative_q)
             for input_name, value in zip(('alpha', 'mach', 'q'), sample):

@@ -16,7 +16,9 @@ from airfoil_ros.model import AirfoilParams, ParameterError
 from airfoil_ros.model.stall import load_stall_params, StallParams
 from airfoil_ros.nodes import parameter_spec
 from airfoil_ros.nodes.parameter_spec import ParameterSpec
+from airfoil_ros.nodes.wing_parameters import WING_PARAMETERS
 from airfoil_ros.stepping import RunConfig
+from airfoil_ros.wing import WingConfig, WingError
 
 __all__ = ['PARAMETERS', 'NodeConfig', 'InputConfig', 'ParameterError', 'ParameterSpec',
            'node_config', 'input_config', 'input_error', 'defaults', 'markdown_table',
@@ -142,7 +144,7 @@ PARAMETERS = (
     ParameterSpec('stall_table', '', 'airfoil table (YAML, CSV or AeroDyn file) for the '
                   "Beddoes-Leishman stall model, e.g. config/airfoils/naca0012.yaml; '' = "
                   'attached flow only', read_only=True),
-)
+) + WING_PARAMETERS
 
 
 @dataclass(frozen=True)
@@ -166,6 +168,7 @@ class NodeConfig:
     max_catch_up: float = MAX_CATCH_UP
     inputs: InputConfig = None
     stall: Optional[StallParams] = None
+    wing: Optional[WingConfig] = None
 
     @property
     def period_ns(self):
@@ -176,12 +179,13 @@ class NodeConfig:
     def run(self):
         """Return the RunConfig of ``stepping.Stepper``: what a tick (and a replay) needs."""
         return RunConfig(airfoil=self.airfoil, rate_hz=self.rate_hz, initial=self.initial,
-                         inputs=self.inputs, stall=self.stall)
+                         inputs=self.inputs, stall=self.stall, wing=self.wing)
 
     @property
     def wrench(self):
-        """Whether the dimensional loads are published (density and span set)."""
-        return self.density > 0.0 and self.span > 0.0
+        """Whether the dimensional loads are published (density and a span set)."""
+        spans = (self.span,) if self.wing is None else self.wing.spans
+        return self.density > 0.0 and max(spans) > 0.0
 
 
 def _table(name, value, low, high, low_open=False):
@@ -221,6 +225,7 @@ def node_config(values):
     if cn_alpha is None and values['cn_alpha'] != 0:
         cn_alpha = float(values['cn_alpha'])
     x_ac = _table('x_ac_table', values['x_ac_table'], 0.0, 1.0)
+    wing = wing_config(values)
     airfoil = AirfoilParams(
         chord=values['chord'], speed_of_sound=values['speed_of_sound'], cn_alpha=cn_alpha,
         x_ac=float(values['x_ac']) if x_ac is None else x_ac,
@@ -233,8 +238,28 @@ def node_config(values):
         publish_separate=bool(values['publish_separate']),
         wake_early_us=int(values['wake_early_us']), inputs=input_config(values, airfoil),
         stall=load_stall_params(values['stall_table']) if values['stall_table'] else None,
+        wing=wing,
         **{name: float(values[name]) for name in (
             'alpha_limit', 'q_limit', 'density', 'span', 'rate_margin', 'max_catch_up')})
+
+
+def wing_config(values):
+    """Build the validated ``WingConfig`` of ``sections`` (None: one section).
+
+    Raises
+    ------
+    WingError
+        A bad array entry (named), or sections with an input mode or model they
+        do not take (``topics``: one value a topic; ``stall_table``: attached only).
+    """
+    wing = WingConfig.from_parameters(values)
+    if wing is not None and values['input_mode'] == 'topics':
+        raise WingError(f'sections ({wing.count}) need input_mode stamped (names '
+                        '<section>/alpha, <section>/q, <section>/mach) or joint_states, '
+                        'not topics')
+    if wing is not None and values['stall_table']:
+        raise WingError('sections run the attached model only: leave stall_table empty')
+    return wing
 
 
 def input_config(values, airfoil=None):

@@ -22,7 +22,7 @@ def _range(name):
 
 WING_PARAMETERS = (
     ParameterSpec('sections', [], 'names of the wing sections stepped together (strip theory, '
-                  f'up to {MAX_SECTIONS}; outputs named <section>/<field>); empty = one '
+                  f'up to {MAX_SECTIONS}; outputs named SECTION/FIELD); empty = one '
                   'section (chord, pitch_axis, span...); fixed at start-up', strings=True),
     ParameterSpec('section_chords', [], 'chord of each section; empty = chord for all '
                   f'({_range("section_chords")})', array=True),
@@ -32,8 +32,9 @@ WING_PARAMETERS = (
     ParameterSpec('section_pitch_axes', [], 'joint_states: pitch axis of each section '
                   '[fraction of chord from the leading edge]; empty = pitch_axis for all '
                   f'({_range("section_pitch_axes")})', array=True),
-    ParameterSpec('section_twists', [], 'incidence added to the pitch of each section '
-                  f'(joint_states); empty = 0 ({_range("section_twists")})', array=True),
+    ParameterSpec('section_twists', [], 'incidence of each section: added to its pitch '
+                  '(joint_states), the turn of its loads in the wrench; empty = 0 '
+                  f'({_range("section_twists")})', array=True),
     ParameterSpec('section_positions', [], "spanwise station of each section's quarter "
                   "chord along the frame's y axis, the lever arm of the wrench; empty = 0 "
                   f'({_range("section_positions")})', array=True),
@@ -44,6 +45,6 @@ WING_PARAMETERS = (
                   "section ('' = none); empty = plunge_joint for all; fixed at start-up",
                   strings=True),
     ParameterSpec('section_wrenches', False, 'with sections and the wrench on: also publish '
-                  'section_wrenches (JointState, <section>/force_x .. torque_z about the '
+                  'section_wrenches (JointState, SECTION/force_x .. torque_z about the '
                   'frame origin)'),
 )

@@ -86,3 +86,19 @@ def run_section_benchmarks(counts, rates, duration_s, extra_args=(), print_line=
         for rate in rates or ((1000.0, 500.0) if count >= 1000 else (1000.0,)):
             values, floor = run_wing_case(count, rate, duration_s, extra_args)
             print_line(format_row(count, rate, values, floor))
+
+
+def main(argv=None):
+    """``python -m airfoil_ros.tools.bench.wing [--sections N ...] [--rates HZ ...]``."""
+    import argparse
+    parser = argparse.ArgumentParser(prog='python -m airfoil_ros.tools.bench.wing')
+    parser.add_argument('--sections', type=int, nargs='+', default=list(SECTION_COUNTS))
+    parser.add_argument('--rates', type=float, nargs='+')
+    parser.add_argument('--duration', type=float, default=20.0)
+    args = parser.parse_args(argv)
+    run_section_benchmarks(args.sections, args.rates, args.duration)
+    return 0
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())

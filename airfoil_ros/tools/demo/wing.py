@@ -32,13 +32,14 @@ from airfoil_ros.bag.replay import read_recording
 from airfoil_ros.bag.rosbag2 import BagError
 from airfoil_ros.bag.wing_replay import section_replay
 from airfoil_ros.bag.writer import new_log
-from airfoil_ros.interface import JOINT_STATES_TOPIC, set_stamp, stamp_ns
+from airfoil_ros.interface import JOINT_STATES_TOPIC, set_stamp, stamp_ns, WRENCH_TOPIC
 from airfoil_ros.model.loads import dynamic_pressure, section_wrench
 from airfoil_ros.tools.processes import demo_domain_id, executable, stop_processes
 from airfoil_ros.wing import logged_wing, section_fields
 import numpy as np
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
+from geometry_msgs.msg import WrenchStamped
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
@@ -78,9 +79,15 @@ class _JointPublisher(Node):
     def __init__(self, **kwargs):
         super().__init__('wing_demo_joints', **kwargs)
         self._publisher = self.create_publisher(JointState, JOINT_STATES_TOPIC, 1000)
+        # The wrench (small) tells that the node is up and stepping.
+        self.wrenches = 0
+        self.create_subscription(WrenchStamped, WRENCH_TOPIC, self._on_wrench, 1000)
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._run, daemon=True, name='wing_joints')
         self.sent = 0
+
+    def _on_wrench(self, message):
+        self.wrenches += 1
 
     def start(self):
         """Start publishing from the next whole millisecond."""
@@ -148,7 +155,11 @@ def run_wing_demo(duration_s, mcap_path, print_line=print):
                    f'through joint_states, M = {MACH:g}; one airloads_node at 1 kHz')
         try:
             publisher.start()
-            end = time.monotonic() + duration_s + 3.0          # start-up of the node
+            give_up = time.monotonic() + 60.0       # start-up on a loaded machine
+            while publisher.wrenches == 0 and time.monotonic() < give_up and (
+                    node.poll() is None):
+                executor.spin_once(timeout_sec=0.1)
+            end = time.monotonic() + duration_s
             while time.monotonic() < end and node.poll() is None:
                 executor.spin_once(timeout_sec=0.1)
         except KeyboardInterrupt:
@@ -159,7 +170,8 @@ def run_wing_demo(duration_s, mcap_path, print_line=print):
             executor.shutdown()
             publisher.destroy_node()
             context.try_shutdown()
-        print_line(f'joint_states sent: {publisher.sent}')
+        print_line(f'joint_states sent: {publisher.sent}, wrenches received: '
+                   f'{publisher.wrenches}')
         try:
             log_file = new_log(mcap_path, start_ns)
         except BagError as error:
@@ -232,7 +244,9 @@ def plot_wing(path, recording, wing, node, reference, rows):
     values = section_fields(recording.values, wing.count, 7)
     stamps = recording.loads_stamps_ns
     cycle_ns = round(1e9 / FREQUENCY_HZ)
-    last = np.nonzero(stamps >= stamps[-1] - cycle_ns)[0]
+    # the last cycle the samples cover (after them the node holds the last inputs)
+    covered = min(int(recording.inputs['joint_states'].stamp_ns[-1]), int(stamps[-1]))
+    last = np.nonzero((stamps > covered - cycle_ns) & (stamps <= covered))[0]
     figure, axes = pyplot.subplots(2, 1, figsize=(9, 9))
     y, chord = np.array(wing.positions), np.array(wing.chords)
     for row in last[::max(len(last) // 8, 1)]:
@@ -245,7 +259,8 @@ def plot_wing(path, recording, wing, node, reference, rows):
     axes[0].set_title('spanwise load over the last cycle (20 sections, one node)')
     axes[0].legend(loc='upper right', fontsize=7, ncol=2)
     t = (stamps[rows] - stamps[rows[0]]) * 1e-9
-    shown = t >= t[-1] - 3.0 / FREQUENCY_HZ
+    end = (covered - stamps[rows[0]]) * 1e-9
+    shown = (t >= end - 3.0 / FREQUENCY_HZ) & (t <= end)
     for column, label in ((2, 'force_z [N]'), (3, 'torque_x [N m]')):
         axes[1].plot(t[shown], node[shown, column], label=f'{label} node')
         axes[1].plot(t[shown], reference[shown, column], '--',
@@ -257,3 +272,9 @@ def plot_wing(path, recording, wing, node, reference, rows):
     figure.tight_layout()
     figure.savefig(path, dpi=90)
     pyplot.close(figure)
+
+
+if __name__ == '__main__':
+    # python -m airfoil_ros.tools.demo.wing [seconds] [log.mcap]
+    sys.exit(run_wing_demo(float(sys.argv[1]) if len(sys.argv) > 1 else 10.0,
+                           sys.argv[2] if len(sys.argv) > 2 else ''))
