@@ -180,3 +180,53 @@ def test_each_section_of_a_wing_log_rerun_alone_gives_the_node_s_loads(tmp_path)
         assert np.count_nonzero(np.isfinite(loads[:, 0])) >= 40
         np.testing.assert_allclose(inputs, logged[:, :3, index], rtol=1e-12, atol=1e-14)
         np.testing.assert_allclose(loads, logged[:, 3:, index], rtol=1e-12, atol=1e-14)
+
+
+def stamped_message(t, sections):
+    """Return the stamped inputs at ``t`` of two sections (names) or of one (its index)."""
+    alpha = [0.03 + 0.05 * math.sin(60 * t + k) for k in range(2)]
+    q = [0.004 * math.cos(60 * t + k) for k in range(2)]
+    mach = [0.35 + 0.1 * k + 0.02 * t for k in range(2)]
+    if isinstance(sections, int):                       # the single section of that index
+        return ['alpha', 'q', 'mach'], [alpha[sections], q[sections], mach[sections]], []
+    names, values = [], []
+    for k, section in enumerate(sections):
+        names += [f'{section}/alpha', f'{section}/q', f'{section}/mach']
+        values += [alpha[k], q[k], mach[k]]
+    return names, values, []
+
+
+def run_stamped(rig, ticks, sections):
+    stamps = START_NS + 400_000 + np.arange(ticks + 10) * 1_000_000
+    sent = 0
+    rig.set_clock(START_NS)
+    for _ in range(ticks):
+        tick = rig.now_ns + rig.node.config.period_ns
+        while stamps[sent] <= tick - 100_000:
+            rig.send_sample('inputs', int(stamps[sent]),
+                            *stamped_message((stamps[sent] - START_NS) * 1e-9, sections))
+            sent += 1
+        rig.tick(expect_output=tick - round(DELAY_S * 1e9) >= stamps[0])
+    return {stamp_ns(message): message for message in rig.airloads}
+
+
+def test_stamped_section_inputs_equal_the_single_section_node_per_section():
+    stamped = {'input_mode': 'stamped', 'input_delay': DELAY_S}
+    rig = Rig(**stamped, sections=['in', 'out'], section_chords=[0.4, 0.25])
+    try:
+        wing = run_stamped(rig, 40, ['in', 'out'])
+    finally:
+        rig.close()
+    names = list(next(iter(wing.values())).name)
+    for index, (section, chord) in enumerate((('in', 0.4), ('out', 0.25))):
+        single = Rig(**stamped, chord=chord)
+        try:
+            alone = run_stamped(single, 40, index)
+        finally:
+            single.close()
+        common = sorted(set(alone) & set(wing))
+        assert len(common) >= 30
+        for field_index, field in enumerate(AIRLOADS_FIELDS):
+            got = [wing[stamp].position[names.index(f'{section}/{field}')] for stamp in common]
+            want = [alone[stamp].position[field_index] for stamp in common]
+            np.testing.assert_allclose(got, want, rtol=1e-12, atol=1e-14, err_msg=field)
