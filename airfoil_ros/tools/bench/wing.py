@@ -37,7 +37,7 @@ def wing_parameters(count):
              '    mach: 0.4', '    density: 1.225', '    publish_separate: false']
     for name, values in arrays.items():
         lines.append(f'    {name}: [' + ', '.join(
-            repr(v) if isinstance(v, str) else f'{v:.6g}' for v in values) + ']')
+            repr(v) if isinstance(v, str) else repr(round(float(v), 6)) for v in values) + ']')
     return '\n'.join(lines) + '\n'
 
 
