@@ -271,6 +271,22 @@ def linear(s, h, p0, p1):
     return p1 + (p1 - p0) * (s - 1.0), slope
 
 
+def joint_motion(s, h, p0, d0, p1, d1, cubic, rates_known=None):
+    """Position, rate and acceleration (None: not known) of a joint at fraction ``s``.
+
+    Between positions ``p0``, ``p1`` with velocities ``d0``, ``d1`` (floats, or
+    arrays of joints) over ``h`` seconds: Hermite with the velocities (``cubic``);
+    else linear (rates from the slope where the messages carry no velocity, NaN,
+    or interpolated velocities). ``rates_known``: whether the velocities are given
+    (default: neither is NaN, for floats).
+    """
+    if not (rates_known if rates_known is not None else d0 == d0 and d1 == d1):
+        return (*linear(s, h, p0, p1), None)
+    if cubic:
+        return hermite(s, h, p0, d0, p1, d1)
+    return linear(s, h, p0, p1)[0], linear(s, h, d0, d1)[0], None
+
+
 class HeldValue:
     """The last few values of an unstamped input (the ``mach`` topic) by receive time."""
 
@@ -563,9 +579,9 @@ class AlignedInputs:
             scale = 1.0 / (mach * rate_scale)
             return alpha, alpha_dot * scale, mach, (alpha_dot, alpha_ddot * scale)
         mach = config.fixed_mach or self.mach.value_at(known_ns)
-        theta, theta_dot, theta_ddot = self._joint(s, h, before[0], before[1], after[0],
+        theta, theta_dot, theta_ddot = joint_motion(s, h, before[0], before[1], after[0],
                                                    after[1], cubic)
-        _, h_dot, h_ddot = self._joint(s, h, before[2], before[3], after[2], after[3], cubic)
+        _, h_dot, h_ddot = joint_motion(s, h, before[2], before[3], after[2], after[3], cubic)
         alpha, q = joint_inputs(theta, theta_dot, h_dot, mach, params.chord,
                                 params.speed_of_sound, config.pitch_axis, config.alpha_offset)
         if theta_ddot is None or h_ddot is None:
@@ -585,19 +601,6 @@ class AlignedInputs:
             return sections.held(samples.values[newest], mach)
         before, after, s, h = self._interval(t_ns, newest)
         return sections.between(before, after, s, h, mach)
-
-    @staticmethod
-    def _joint(s, h, p0, d0, p1, d1, cubic):
-        """Position, rate and acceleration (None: not known) of one joint.
-
-        Hermite with its velocities; else linear (rates from the slope, or
-        interpolated velocities).
-        """
-        if d0 != d0 or d1 != d1:                    # NaN: no velocity in the messages
-            return (*linear(s, h, p0, p1), None)
-        if cubic:
-            return hermite(s, h, p0, d0, p1, d1)
-        return linear(s, h, p0, p1)[0], linear(s, h, d0, d1)[0], None
 
 
 class LatencyBudget:

@@ -49,9 +49,9 @@ from functools import cached_property
 import json
 import math
 from types import SimpleNamespace
-from typing import Optional, Tuple
+from typing import Tuple
 
-from airfoil_ros.inputs import hermite, InputError, linear
+from airfoil_ros.inputs import hermite, InputError, joint_motion, linear
 from airfoil_ros.model import ParameterError
 from airfoil_ros.model.loads import dynamic_pressure
 import numpy as np
@@ -316,13 +316,18 @@ class SectionInputs:
 
     A sample is an ndarray: (3, N) alpha, mach, q (``stamped``; q NaN with
     ``derivative_q``) or (4, N) theta, theta_dot, h, h_dot (``joint_states``;
-    velocities NaN where the message has none).
+    velocities NaN where the message has none). A rigid wing (one pitch and one
+    plunge joint for every section, ``rigid``) keeps its sample as those four
+    floats, interpolated as the single section's, the sections differing only in
+    the kinematics (a few array operations a step whatever N).
     """
 
     def __init__(self, wing, speed_of_sound, config, mach_range=(0.0, 1.0)):
         self.wing = wing
         self.chords = wing.arrays['chords']
         self.pitch_axes = wing.arrays['pitch_axes']
+        # (pitch_axis - 1/4) c: the lever of the pitch rate in alpha (model.kinematics)
+        self._lever = (self.pitch_axes - 0.25) * self.chords
         self.speed_of_sound = float(speed_of_sound)
         self.mach_range = mach_range
         self._names = None              # the last message's names and their picks
@@ -332,6 +337,8 @@ class SectionInputs:
     def configure(self, config):
         """Take a new input configuration (limits, alpha_offset; same mode)."""
         self.config = config
+        self.rigid = config.mode == 'joint_states' and len(set(self.wing.pitch_joints)) == 1 \
+            and len(set(self.wing.plunge_joints)) == 1
         self.offsets = self.wing.arrays['twists'] + config.alpha_offset
 
     # --- one message to one sample ------------------------------------------------------
@@ -357,6 +364,8 @@ class SectionInputs:
         checked = sample if velocity else sample[::2]
         if not np.isfinite(checked).all():
             self._report_nonfinite(checked, _JOINT_ROWS if velocity else _JOINT_ROWS[::2])
+        if self.rigid:
+            sample = tuple(sample[:, 0].tolist())
         if mach:
             rates = (sample[1], sample[3]) if velocity else (0.0, 0.0)
             self._check_limits(*self.kinematics(sample[0], rates[0], rates[1], mach))
@@ -442,11 +451,13 @@ class SectionInputs:
     # --- samples to the inputs at an instant ------------------------------------------
 
     def kinematics(self, theta, theta_dot, h_dot, mach):
-        """Each section's (alpha, q) from its joints (``model.kinematics.joint_inputs``)."""
+        """Each section's (alpha, q) from its joints (``model.kinematics.joint_inputs``).
+
+        The joints are (N,) arrays or, for a rigid wing, floats.
+        """
         speed = mach * self.speed_of_sound
-        alpha = theta + self.offsets - (h_dot + (self.pitch_axes - 0.25) * self.chords
-                                        * theta_dot) / speed
-        return alpha, theta_dot * self.chords / speed
+        alpha = self.offsets + (theta - h_dot / speed) - self._lever * (theta_dot / speed)
+        return alpha, self.chords * (theta_dot / speed)
 
     def held(self, sample, mach):
         """(alpha, q, mach, rates=None) of one sample held (no slopes: rates 0 where unknown)."""
@@ -454,7 +465,7 @@ class SectionInputs:
             q = np.zeros(self.wing.count) if self.config.derivative_q else sample[2]
             return sample[0], q, sample[1], None
         theta, theta_dot, _, h_dot = sample
-        if math.isnan(theta_dot[0]):                # no velocities in the messages
+        if math.isnan(theta_dot if self.rigid else theta_dot[0]):   # no velocities
             theta_dot = h_dot = 0.0
         alpha, q = self.kinematics(theta, theta_dot, h_dot, mach)
         return alpha, q, float(mach), None
@@ -482,9 +493,18 @@ class SectionInputs:
                 after[0], after[2] * after[1] * rate_scale)
             scale = 1.0 / (mach_ * rate_scale)
             return alpha, alpha_dot * scale, mach_, (alpha_dot, alpha_ddot * scale)
-        # pitch and plunge together: rows (theta, h) of position, rate, acceleration
-        position, rate, acceleration = _joints(s, h, before, after, cubic)
-        theta, theta_dot, h_dot = position[0], rate[0], rate[1]
+        if self.rigid:                   # one joint of each kind: floats
+            theta, theta_dot, theta_ddot = joint_motion(s, h, before[0], before[1],
+                                                        after[0], after[1], cubic)
+            _, h_dot, h_ddot = joint_motion(s, h, before[2], before[3], after[2], after[3],
+                                            cubic)
+            acceleration = None if theta_ddot is None or h_ddot is None else (theta_ddot,
+                                                                              h_ddot)
+        else:                            # rows (theta, h) of position, rate, acceleration
+            known = not (math.isnan(before[1, 0]) or math.isnan(after[1, 0]))
+            position, rate, acceleration = joint_motion(
+                s, h, before[0::2], before[1::2], after[0::2], after[1::2], cubic, known)
+            theta, theta_dot, h_dot = position[0], rate[0], rate[1]
         alpha, q = self.kinematics(theta, theta_dot, h_dot, mach)
         mach_ = float(mach)         # one Mach for all: the model's cached path
         if acceleration is None:
@@ -492,9 +512,8 @@ class SectionInputs:
         theta_ddot, h_ddot = acceleration
         # d/dt of the kinematics at constant V: the rates of the model's cubic hold
         speed = mach * self.speed_of_sound
-        alpha_dot = theta_dot - (h_ddot + (self.pitch_axes - 0.25) * self.chords
-                                 * theta_ddot) / speed
-        return alpha, q, mach_, (alpha_dot, theta_ddot * self.chords / speed)
+        alpha_dot = (theta_dot - h_ddot / speed) - self._lever * (theta_ddot / speed)
+        return alpha, q, mach_, (alpha_dot, self.chords * (theta_ddot / speed))
 
     def clip(self, alpha, q):
         """Clip every section's alpha and q to the limits; return (alpha, q, clipped)."""
@@ -503,22 +522,6 @@ class SectionInputs:
             return alpha, q, False                   # the usual case: two checks
         return (np.clip(alpha, -config.alpha_limit, config.alpha_limit),
                 np.clip(q, -config.q_limit, config.q_limit), True)
-
-
-def _joints(s, h, before, after, cubic) -> Tuple[np.ndarray, np.ndarray, Optional[np.ndarray]]:
-    """Positions, rates and accelerations (None: not known) of the pitch and plunge joints.
-
-    (2, N) arrays, rows theta and h, from two (4, N) samples: Hermite with the
-    joint velocities; else linear (rates from the slope when the messages carry
-    no velocity, else interpolated velocities). A message has velocities for
-    every joint or none.
-    """
-    p0, d0, p1, d1 = before[0::2], before[1::2], after[0::2], after[1::2]
-    if math.isnan(d0[0, 0]) or math.isnan(d1[0, 0]):
-        return (*linear(s, h, p0, p1), None)
-    if cubic:
-        return hermite(s, h, p0, d0, p1, d1)
-    return linear(s, h, p0, p1)[0], linear(s, h, d0, d1)[0], None
 
 
 # The key of the ``airfoil_ros`` metadata record holding the logged WingConfig (JSON).
