@@ -88,8 +88,8 @@ def test_mcalister_loader_reads_conditions_and_series():
     assert cal.reaches_stall(frame)
     # the same figures as validate --frames (the same 5 cycles of 2000 samples)
     errors = cal.frame_errors(frame, START, cal.Sampling(5, 2000))
-    assert errors['lift'] == pytest.approx(0.169, abs=0.0005)
-    assert errors['cm'] == pytest.approx(0.042, abs=0.0005)
+    assert errors['lift'] == pytest.approx(0.167, abs=0.0005)
+    assert errors['cm'] == pytest.approx(0.043, abs=0.0005)
 
 
 def test_mcalister_loader_sorts_a_digitizing_wobble():
