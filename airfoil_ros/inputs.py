@@ -580,7 +580,7 @@ class AlignedInputs:
             return alpha, alpha_dot * scale, mach, (alpha_dot, alpha_ddot * scale)
         mach = config.fixed_mach or self.mach.value_at(known_ns)
         theta, theta_dot, theta_ddot = joint_motion(s, h, before[0], before[1], after[0],
-                                                   after[1], cubic)
+                                                    after[1], cubic)
         _, h_dot, h_ddot = joint_motion(s, h, before[2], before[3], after[2], after[3], cubic)
         alpha, q = joint_inputs(theta, theta_dot, h_dot, mach, params.chord,
                                 params.speed_of_sound, config.pitch_axis, config.alpha_offset)

@@ -36,10 +36,10 @@ from airfoil_ros.interface import JOINT_STATES_TOPIC, set_stamp, stamp_ns, WRENC
 from airfoil_ros.model.loads import dynamic_pressure, section_wrench
 from airfoil_ros.tools.processes import demo_domain_id, executable, stop_processes
 from airfoil_ros.wing import logged_wing, section_fields
+from geometry_msgs.msg import WrenchStamped
 import numpy as np
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
-from geometry_msgs.msg import WrenchStamped
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
