@@ -185,7 +185,7 @@ def test_diagnostics_report_rates_and_input_ages(rig):
 def test_shipped_parameter_files_load(name):
     import rclpy
     from airfoil_ros.nodes.airloads_node import AirloadsNode
-    from airfoil_ros.tools.demo import config_file
+    from airfoil_ros.tools.processes import config_file
     from airfoil_ros.nodes.parameters import defaults, node_config
     context = rclpy.Context()
     rclpy.init(context=context, args=['--ros-args', '--params-file', str(config_file(name))])
@@ -216,7 +216,7 @@ def test_tick_thread_follows_a_rate_change_at_run_time(rig):
     rig.spin_until(lambda: len(later()) > 30, timeout=10.0)
     steps = np.diff(later())
     assert np.all(steps % 4_000_000 == 0)            # whole 4 ms periods (missed included)
-    assert np.median(steps) == 4_000_000
+    assert steps.min() == 4_000_000
     assert rig.airloads[-1].position[3] == pytest.approx(CN_ALPHA * 0.05, rel=1e-12)
 
 

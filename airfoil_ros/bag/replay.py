@@ -377,37 +377,3 @@ def _error(difference):
     if not np.all(np.isfinite(difference)):
         return math.nan, math.nan
     return (float(np.max(np.abs(difference))), float(math.sqrt(np.mean(difference ** 2))))
-
-
-def plot_replay(path, recording, replayed, seconds=0.3):
-    """Plot the last ``seconds`` of alpha, C_N and C_M, recorded and replayed, and the errors.
-
-    A readable window (a few cycles) instead of the whole run, and the error
-    traces (replayed - recorded) of all four loads over the whole run.
-    """
-    import matplotlib
-    matplotlib.use('Agg')
-    from matplotlib import pyplot
-    t = (recording.stamps_ns - recording.stamps_ns[0]) * 1e-9
-    shown = t >= t[-1] - seconds
-    figure, axes = pyplot.subplots(4, 1, figsize=(9, 10))
-    axes[0].plot(t[shown], np.degrees(recording.values[shown, 0]), label='alpha [deg]')
-    axes[0].legend(loc='upper right')
-    for row, (column, label) in enumerate(((0, 'C_N'), (1, 'C_M')), start=1):
-        axes[row].plot(t[shown], recording.values[shown, 3 + column], label='recorded')
-        axes[row].plot(t[shown], replayed[shown, column], '--', label='replayed')
-        axes[row].set_ylabel(label)
-        axes[row].legend(loc='upper right')
-    for column, name in enumerate(LOAD_NAMES):
-        axes[3].plot(t, replayed[:, column] - recording.values[:, 3 + column],
-                     label=f'C_{name[1:].upper()}')
-    axes[3].set_ylabel('replayed - recorded')
-    axes[3].set_xlabel('time [s] (whole run)')
-    axes[3].legend(loc='upper right')
-    for axis in axes[:3]:
-        axis.set_xlabel(f'time [s] (last {seconds:g} s)')
-    for axis in axes:
-        axis.grid(True)
-    figure.tight_layout()
-    figure.savefig(path, dpi=90)
-    pyplot.close(figure)

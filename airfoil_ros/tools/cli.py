@@ -58,8 +58,9 @@ def build_parser():
                      choices=('joint_states', 'stamped', 'topics'),
                      help='how motion_node feeds airloads_node (default: stamped joint '
                      'states, input_delay 2 ms)')
-    sub.add_argument('--case', default='motion', choices=('motion', 'flutter'),
-                     help='flutter: section_node + airloads_node, an aeroelastic loop')
+    sub.add_argument('--case', default='motion', choices=('motion', 'flutter', 'wing'),
+                     help='flutter: section_node + airloads_node, an aeroelastic loop; wing: '
+                     'one airloads_node stepping 20 sections (doc/wing.md)')
     sub.add_argument('--speed-ratio', type=float, default=0.9,
                      help='--case flutter: flow speed / the loop flutter speed')
     sub.set_defaults(run='airfoil_ros.tools.demo.command:demo')
@@ -126,6 +127,9 @@ def build_parser():
                      '1000 2000)')
     sub.add_argument('--fidelity', action='store_true',
                      help='--node: live loads against the offline solution, by input mode')
+    sub.add_argument('--sections', type=_positive(int), nargs='+',
+                     help='--node: a wing of N sections in one node, for each N (e.g. 1 10 '
+                     '50 200 1000; --rates default 1000, and 500 from 1000 sections on)')
     sub.add_argument('--motion-rates', type=_positive(float), nargs='+',
                      default=[1000.0, 500.0], help='--fidelity: motion_node rates [Hz]')
     sub.add_argument('--modes', nargs='+',

@@ -11,6 +11,10 @@ def bench(args):
         extra = ['-p', f'realtime_priority:={args.realtime_priority}']
         for assignment in args.set or ():
             extra += ['-p', assignment]
+        if args.sections:
+            from airfoil_ros.tools.bench.wing import run_section_benchmarks
+            run_section_benchmarks(args.sections, args.rates, args.duration, extra)
+            return 0
         if args.fidelity:
             run_fidelity_benchmarks(args.rates or [1000.0, 2000.0], args.motion_rates,
                                     args.duration, args.modes, extra)
