@@ -147,12 +147,20 @@ class InputConfig:
     @classmethod
     def from_dict(cls, values):
         """Rebuild (and re-validate) a logged InputConfig."""
-        names = {f.name for f in fields(cls)}
-        unknown, missing = set(values) - names, names - set(values)
-        if unknown or missing:
-            raise InputConfigError(f'input config: unknown {sorted(unknown)}, missing '
-                                   f'{sorted(missing)}')
-        return cls(**values)
+        return logged_dataclass(cls, values, 'input config', InputConfigError)
+
+
+def logged_dataclass(cls, values, label, error):
+    """Build the dataclass ``cls`` from a logged mapping of exactly its fields.
+
+    Raises ``error`` naming the ``label`` and the unknown and missing keys (a log
+    of another version, or a tampered one); the fields are validated by ``cls``.
+    """
+    names = {f.name for f in fields(cls)}
+    unknown, missing = set(values) - names, names - set(values)
+    if unknown or missing:
+        raise error(f'{label}: unknown {sorted(unknown)}, missing {sorted(missing)}')
+    return cls(**values)
 
 
 class SampleBuffer:

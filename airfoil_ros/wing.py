@@ -44,14 +44,14 @@ section (its own joint) is not turned: small angles, as the model's own
 linearisation.
 """
 
-from dataclasses import asdict, dataclass, fields
+from dataclasses import asdict, dataclass
 from functools import cached_property
 import json
 import math
 from types import SimpleNamespace
 from typing import Tuple
 
-from airfoil_ros.inputs import hermite, InputError, joint_motion, linear
+from airfoil_ros.inputs import hermite, InputError, joint_motion, linear, logged_dataclass
 from airfoil_ros.model import ParameterError
 from airfoil_ros.model.loads import dynamic_pressure
 import numpy as np
@@ -189,12 +189,7 @@ class WingConfig:
     @classmethod
     def from_dict(cls, values):
         """Rebuild (and re-validate) a logged WingConfig."""
-        names = {f.name for f in fields(cls)}
-        unknown, missing = set(values) - names, names - set(values)
-        if unknown or missing:
-            raise WingError(f'wing config: unknown {sorted(unknown)}, missing '
-                            f'{sorted(missing)}')
-        return cls(**values)
+        return logged_dataclass(cls, values, 'wing config', WingError)
 
     @classmethod
     def from_parameters(cls, values):
