@@ -5,12 +5,15 @@
 A launcher in Python (``ros2 launch`` is not available everywhere this runs):
 starts both console scripts with the shipped parameter files, prints the loads
 twice a second and the node's timing at the end. The inputs travel as a rig
-publishes them (``joint_states``, stamped) and the node runs at its defaults: it
-evaluates them 2 ms in the past (``input_delay``), interpolating cubically with
-the joint velocities (``interpolation hermite``), and steps a sample that comes
-later than that on time with extrapolated inputs, re-stepped once the sample is
-there (``underrun_policy extrapolate``); ``--inputs topics`` uses the three
-Float64 topics. The demo ends with the live
+publishes them (``joint_states``, stamped) and the node runs at its defaults but
+one: it evaluates them 2 ms in the past (``input_delay``), interpolating cubically
+with the joint velocities (``interpolation hermite``), and waits for a sample that
+comes later than that (``underrun_policy wait``: the loads are the model's, some
+published late). The default ``extrapolate`` steps such an instant on time; on the
+2-core development machine the joint_states path at 1 kHz misses about half its
+ticks, most samples then arrive later than the extrapolation limit, and the loads
+are off by tens of % of amplitude (doc/benchmarks.md), so the demo does not use
+it. ``--inputs topics`` uses the three Float64 topics. The demo ends with the live
 loads against the offline solution of the commanded motion at the same instants,
 and a plot of the last cycles beside the log.
 """
@@ -64,8 +67,9 @@ class _Summary(Node):
 
 
 INPUTS = {                  # the node's defaults otherwise (config/airloads_node.yaml)
-    'joint_states': (['-p', 'input_mode:=joint_states'], 'joint_states'),
-    'stamped': (['-p', 'input_mode:=stamped'], 'stamped'),
+    'joint_states': (['-p', 'input_mode:=joint_states', '-p', 'underrun_policy:=wait'],
+                     'joint_states'),
+    'stamped': (['-p', 'input_mode:=stamped', '-p', 'underrun_policy:=wait'], 'stamped'),
     'topics': (['-p', 'input_mode:=topics'], 'topics'),
 }
 
@@ -95,7 +99,7 @@ def run_demo(duration_s, mcap_path, print_line=print, inputs='joint_states'):
     executor.add_node(summary)
     print_line('demo: harmonic pitch 5 deg +- 5 deg (+0.5 deg 3rd harmonic), M = 0.4, '
                f'k = 0.075, model at 1 kHz, inputs {inputs}'
-               + (', input_delay 2 ms, underrun_policy extrapolate, interpolation hermite'
+               + (', input_delay 2 ms, underrun_policy wait, interpolation hermite'
                   if inputs != 'topics' else ''))
     print_line(f"{'t [s]':>6s} {'alpha [deg]':>11s} {'C_N':>8s} {'C_M':>8s} {'C_C':>8s} "
                f"{'C_D':>8s} {'msgs':>6s}")
