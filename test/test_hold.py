@@ -146,7 +146,8 @@ def test_weights_of_a_straight_line_are_the_first_order_hold():
     for rate in (-1e-6, -0.3, -1.0, -7.0, -5e3):
         e, w0, w1, s0, s1 = cubic_hold_weights(rate, 1e-3)
         decay, hold, ramp = hold_weights(rate, 1e-3)
-        assert e == decay
+        # exp(r) against hold_weights' 1 + expm1(r) (|r| < 1): equal to rounding
+        assert e == pytest.approx(decay, rel=1e-15, abs=0.0)
         assert w0 + w1 + e == pytest.approx(1.0, abs=1e-15)
         # slopes v1 - v0 at both ends: the cubic terms vanish
         assert w0 - s0 - s1 == pytest.approx(hold, abs=1e-15)

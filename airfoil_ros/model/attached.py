@@ -34,6 +34,7 @@ distance ``S = 2 V t / c`` is in semichords, ``k = omega c / (2 V)``.
 
 from bisect import bisect_right
 from dataclasses import dataclass, fields
+from functools import partial
 import math
 from typing import Dict, Iterator, NamedTuple, Optional, Tuple, Union
 
@@ -372,6 +373,11 @@ class Airloads(NamedTuple):
     cd: float
 
 
+# Airloads from a (cn, cm, cc, cd) tuple without NamedTuple's Python-level __new__ (the
+# stepper builds one a step).
+_new_loads = partial(tuple.__new__, Airloads)
+
+
 def noncirculatory(params, z, alpha, q, inv_m, cn_alpha) -> Tuple[FloatOrArray, FloatOrArray]:
     """(C_N^I, C_M^I): the impulsive loads of the lags z at alpha, q and ``inv_m = 1/M``.
 
@@ -402,7 +408,7 @@ def lag_loads(params, z, alpha, q, mach, cn_alpha, x_ac, sin, cos) -> 'Airloads'
     cn = cn_c + cn_i
     cm = (0.25 - x_ac) * cn_c + cm_i
     cc = cn_alpha * alpha_e * alpha_e
-    return Airloads(cn, cm, cc, cn * sin(alpha) - cc * cos(alpha))
+    return _new_loads((cn, cm, cc, cn * sin(alpha) - cc * cos(alpha)))
 
 
 def nondimensional_pitch_rate(params, alpha_dot, mach) -> FloatOrArray:
@@ -538,6 +544,10 @@ class ModelState(NamedTuple):
     mach: float
 
 
+# ModelState from a (z, alpha, q, mach) tuple without NamedTuple's Python-level __new__.
+_new_state = partial(tuple.__new__, ModelState)
+
+
 _INITIAL = ('steady', 'rest')
 # How the inputs vary between samples (``lags.py``): 'linear' is the first-order
 # hold, 'cubic' the Hermite cubic of the end values and end rates.
@@ -604,6 +614,7 @@ class AttachedLags:
         self.dt = float(dt)
         self.initial = initial
         self._weights = {}          # (hold, midpoint Mach, step) -> the 8 lags' weights
+        self._last_key = self._last_weights = None      # the last of them
         self._mach_range = params.mach_range
         self._matrices = {}         # advance_run: (hold, Mach, step) -> (E, C)
         self._powers = None         # advance_run: (E, its powers)
@@ -641,16 +652,23 @@ class AttachedLags:
             raise ModelInputError(self.params.mach_error(mach))
 
     def _step_weights(self, cubic, mach_mid, h):
-        # Cached per hold, Mach and step: a run of ticks alternating the holds (rates at
-        # some instants only) computes each once.
+        """Return the 8 lags' weights, flat: (E, P, Q) or (E, W0, W1, S0, S1), lag by lag.
+
+        Cached per hold, Mach and step: a run of ticks alternating the holds (rates at
+        some instants only) computes each once; the last one is checked first.
+        """
         key = (cubic, mach_mid, h)
+        if key == self._last_key:
+            return self._last_weights
         weights = self._weights.get(key)
         if weights is None:
             if len(self._weights) >= _WEIGHTS_CACHED:
                 self._weights.clear()
-            rates = decay_rates(self.params, mach_mid)
-            weights = cubic_hold_weights if cubic else hold_weights
-            weights = self._weights[key] = [weights(rate, h) for rate in rates]
+            lag_weights = cubic_hold_weights if cubic else hold_weights
+            weights = self._weights[key] = tuple(
+                weight for rate in decay_rates(self.params, mach_mid)
+                for weight in lag_weights(rate, h))
+        self._last_key, self._last_weights = key, weights
         return weights
 
     def advance(self, alpha: float, q: float, mach: float, periods: Union[int, float] = 1,
@@ -662,35 +680,55 @@ class AttachedLags:
         leaves the state unchanged.
         """
         alpha, q, mach = float(alpha), float(q), float(mach)
-        self.check(alpha, q, mach)
-        if (start_rates is None) != (end_rates is None):
+        low, high = self._mach_range
+        if not (math.isfinite(alpha) and math.isfinite(q) and low <= mach <= high
+                and mach < 1.0):
+            self.check(alpha, q, mach)                   # raises, naming the value
+        state = self._state
+        if start_rates is None and end_rates is None:
+            if state is None:
+                z = _initial_lags(self.initial, alpha, q)
+            else:
+                h = self.dt * (periods if type(periods) is int and periods >= 1
+                               else check_periods(periods))
+                (e0, p0, w0, e1, p1, w1, e2, p2, w2, e3, p3, w3, e4, p4, w4, e5, p5, w5,
+                 e6, p6, w6, e7, p7, w7) = self._step_weights(False, 0.5 * (state.mach + mach),
+                                                              h)
+                z0, z1, z2, z3, z4, z5, z6, z7 = state.z
+                alpha0, q0 = state.alpha, state.q
+                # z_i = E z_i + P v_i(start) + Q v_i(end), v_i by _DRIVER: alpha_34 drives
+                # lags 0-1, alpha 2, 4, 5, q 3, 6, 7 (unrolled: the stepper's hot path)
+                a34_0, a34_1 = alpha0 + 0.5 * q0, alpha + 0.5 * q
+                z = (e0 * z0 + p0 * a34_0 + w0 * a34_1, e1 * z1 + p1 * a34_0 + w1 * a34_1,
+                     e2 * z2 + p2 * alpha0 + w2 * alpha, e3 * z3 + p3 * q0 + w3 * q,
+                     e4 * z4 + p4 * alpha0 + w4 * alpha, e5 * z5 + p5 * alpha0 + w5 * alpha,
+                     e6 * z6 + p6 * q0 + w6 * q, e7 * z7 + p7 * q0 + w7 * q)
+        else:
+            z = self._advance_cubic(state, alpha, q, mach, periods, start_rates, end_rates)
+        self._state = _new_state((z, alpha, q, mach))
+        return z
+
+    def _advance_cubic(self, state, alpha, q, mach, periods, start_rates, end_rates):
+        """``advance``'s lags under the cubic hold (L4) of lags.py, rates at both ends."""
+        if start_rates is None or end_rates is None:
             raise ModelInputError('start_rates and end_rates go together: give both (cubic '
                                   'hold) or neither (first-order hold)')
-        cubic = start_rates is not None
-        if cubic:
-            start_rates = _end_rates('start_rates', start_rates)
-            end_rates = _end_rates('end_rates', end_rates)
-        state = self._state
+        alpha_dot0, q_dot0 = _end_rates('start_rates', start_rates)
+        alpha_dot1, q_dot1 = _end_rates('end_rates', end_rates)
         if state is None:
-            z = _initial_lags(self.initial, alpha, q)
-        else:
-            h = self.dt * (periods if type(periods) is int and periods >= 1
-                           else check_periods(periods))
-            weights = self._step_weights(cubic, 0.5 * (state.mach + mach), h)
-            drive0 = (state.alpha + 0.5 * state.q, state.alpha, state.q)
-            drive1 = (alpha + 0.5 * q, alpha, q)
-            if cubic:
-                # (L4) of lags.py, with the slopes h v' of the three driving inputs
-                slope0 = _drive_slopes(h * start_rates[0], h * start_rates[1])
-                slope1 = _drive_slopes(h * end_rates[0], h * end_rates[1])
-                z = tuple(e * x + w0 * drive0[i] + w1 * drive1[i] + s0 * slope0[i]
-                          + s1 * slope1[i]
-                          for (e, w0, w1, s0, s1), x, i in zip(weights, state.z, _DRIVER))
-            else:
-                z = tuple(e * x + p * drive0[i] + w * drive1[i]
-                          for (e, p, w), x, i in zip(weights, state.z, _DRIVER))
-        self._state = ModelState(z, alpha, q, mach)
-        return z
+            return _initial_lags(self.initial, alpha, q)
+        h = self.dt * (periods if type(periods) is int and periods >= 1
+                       else check_periods(periods))
+        weights = self._step_weights(True, 0.5 * (state.mach + mach), h)
+        drive0 = (state.alpha + 0.5 * state.q, state.alpha, state.q)
+        drive1 = (alpha + 0.5 * q, alpha, q)
+        # the slopes h v' of the three driving inputs at both ends
+        slope0 = _drive_slopes(h * alpha_dot0, h * q_dot0)
+        slope1 = _drive_slopes(h * alpha_dot1, h * q_dot1)
+        return tuple(weights[5 * i] * x + weights[5 * i + 1] * drive0[d]
+                     + weights[5 * i + 2] * drive1[d] + weights[5 * i + 3] * slope0[d]
+                     + weights[5 * i + 4] * slope1[d]
+                     for i, (x, d) in enumerate(zip(state.z, _DRIVER)))
 
     def advance_run(self, alpha, q, mach, periods=1, rates=None) -> np.ndarray:
         """Move the lags through K instants as K calls of ``advance``; return the (K, 8) lags.
@@ -811,7 +849,7 @@ class AttachedLags:
         key = (cubic, mach_mid, h)
         cached = self._matrices.get(key)
         if cached is None:
-            weights = np.array(self._step_weights(cubic, mach_mid, h))   # (8, 3 or 5)
+            weights = np.reshape(self._step_weights(cubic, mach_mid, h), (8, -1))  # (8, 3|5)
             coefficients = np.zeros((12, 8))
             lags = np.arange(8)
             driver = np.array(_DRIVER)
@@ -989,8 +1027,9 @@ class Model:
         ModelInputError
             Non-finite input or Mach out of range; the state is unchanged.
         """
-        z = self.lags.advance(alpha, q, mach, periods, start_rates, end_rates)
-        state = self.lags.state
+        lags = self.lags
+        z = lags.advance(alpha, q, mach, periods, start_rates, end_rates)
+        state = lags._state
         cn_alpha, x_ac = self._outputs_at(state.mach)
         return lag_loads(self.params, z, state.alpha, state.q, state.mach, cn_alpha, x_ac,
                          math.sin, math.cos)
@@ -1194,14 +1233,18 @@ def lag_chunks(params, t, alpha, q, mach, initial, hold='linear',
         drive = (alpha[span] + 0.5 * q[span], alpha[span], q[span])
         if not constant:
             mid = 0.5 * (mach_samples[start:stop] + mach_samples[start + 1:stop + 1])
-            rates_mid = np.stack(decay_rates(params, mid), axis=-1)
+            lanes = decay_rates(params, mid)
         if not cubic and constant:
             z = np.stack([filter_lag(weights[i], drive[d], z_last[i])
                           for i, d in enumerate(_DRIVER)])
         elif not cubic:
-            decay, hold_w, ramp = hold_weights_array(rates_mid, steps[start:stop, None])
-            v = np.stack([drive[d] for d in _DRIVER], axis=-1)
-            z = linear_recurrence(decay, hold_w * v[:-1] + ramp * v[1:], z_last).T
+            # Lag by lag: contiguous columns, and each lag's weights take one branch.
+            z = np.empty((8, stop - start))
+            for i, d in enumerate(_DRIVER):
+                decay, hold_w, ramp = hold_weights_array(lanes[i], steps[start:stop])
+                forcing = hold_w * drive[d][:-1]
+                forcing += ramp * drive[d][1:]
+                z[i] = linear_recurrence(decay, forcing, z_last[i])
         else:
             # (L4) of lags.py: the forcing of each lag from its end values and slopes
             slopes = [_drive_slopes(*ends) for ends in zip(
@@ -1214,7 +1257,7 @@ def lag_chunks(params, t, alpha, q, mach, initial, hold='linear',
                                          + weights[i][4] * slopes[1][d], z_last[i])
                               for i, d in enumerate(_DRIVER)])
             else:
-                e, w0, w1, s0, s1 = cubic_hold_weights_array(rates_mid,
+                e, w0, w1, s0, s1 = cubic_hold_weights_array(np.stack(lanes, axis=-1),
                                                              steps[start:stop, None])
                 v = np.stack([drive[d] for d in _DRIVER], axis=-1)
                 slope0 = np.stack([slopes[0][d] for d in _DRIVER], axis=-1)

@@ -73,6 +73,11 @@ _SERIES_LIMIT = 1e-2
 # 1/21!, is 1e-18 of phi_4 = 1/24 at |r| = 1.
 _PHI_SERIES_LIMIT = 1.0
 _PHI_SERIES_TERMS = 17
+# linear_recurrence: the smallest running product a block may reach is e^-_PRODUCT_LOG
+# (b / P stays far from overflow); decays below _DECAY_FLOOR count as it, so a block
+# holds at least 600 / 75 = 8 samples.
+_PRODUCT_LOG = 600.0
+_DECAY_FLOOR = math.exp(-75.0)
 
 
 def _ramp_weight_series(r):
@@ -87,6 +92,9 @@ def hold_weights(rate: float, h: float) -> Tuple[float, float, float]:
     Exact solution for v linear from v0 to v1 across the step, with r = rate h:
     ``z1 = e^r z0 + (1 - e^r) v0 - (v1 - v0) (e^r - 1 - r)/r``
     ``   = E z0 + P v0 + Q v1`` with ``E = e^r``, ``Q = -(e^r - 1 - r)/r``, ``P = 1 - E - Q``.
+    Computed as ``E = 1 + expm1(r)`` (``exp(r)`` for |r| >= 1, where 1 + expm1 would lose
+    E's relative precision), ``P = -Q - expm1(r)``, and for |r| < 1e-2 Q from its
+    series and ``expm1(r) = r (1 - Q)``: one transcendental below |r| = 1.
 
     Parameters
     ----------
@@ -107,28 +115,50 @@ def hold_weights(rate: float, h: float) -> Tuple[float, float, float]:
     (0.367879, 1.0)
     """
     r = rate * h
-    ramp = _ramp_weight_series(r) if abs(r) < _SERIES_LIMIT else (math.expm1(r) - r) / r
-    decay = math.exp(r)
-    return decay, 1.0 - decay + ramp, -ramp
+    if abs(r) < _SERIES_LIMIT:
+        ramp = _ramp_weight_series(r)
+        expm1_r = r * (1.0 + ramp)
+    else:
+        expm1_r = math.expm1(r)
+        ramp = (expm1_r - r) / r
+    return (1.0 + expm1_r if abs(r) < 1.0 else math.exp(r)), ramp - expm1_r, -ramp
 
 
 def hold_weights_array(rates, h):
     """Vectorized ``hold_weights`` for arrays of rates [1/s] and steps [s].
+
+    The same formulas element by element, so the weights equal the stepper's; an
+    array whose every |r| lies on one side of 1e-2 (and of 1) takes one branch
+    without masks (a lag's column in ``simulate``).
 
     Returns
     -------
     (E, P, Q) : tuple of ndarray
     """
     r = rates * h
-    small = np.abs(r) < _SERIES_LIMIT
-    if small.any():                     # the series only where it is needed
+    if not r.size:
+        return r, r.copy(), r.copy()
+    lowest, highest = r.min(), r.max()
+    if highest <= -_SERIES_LIMIT or lowest >= _SERIES_LIMIT:
+        expm1_r = np.expm1(r)
+        ramp = expm1_r - r
+        ramp /= r
+    elif -_SERIES_LIMIT < lowest and highest < _SERIES_LIMIT:
+        ramp = _ramp_weight_series(r)
+        expm1_r = r * (1.0 + ramp)
+    else:                               # the series only where it is needed
+        small = np.abs(r) < _SERIES_LIMIT
+        r_small = r[small]
         r_safe = np.where(small, 1.0, r)
-        ramp = (np.expm1(r_safe) - r_safe) / r_safe
-        ramp[small] = _ramp_weight_series(r[small])
+        expm1_r = np.expm1(r_safe)
+        ramp = (expm1_r - r_safe) / r_safe
+        ramp[small] = ramp_small = _ramp_weight_series(r_small)
+        expm1_r[small] = r_small * (1.0 + ramp_small)
+    if -1.0 < lowest and highest < 1.0:
+        decay = 1.0 + expm1_r
     else:
-        ramp = (np.expm1(r) - r) / r
-    decay = np.exp(r)
-    return decay, 1.0 - decay + ramp, -ramp
+        decay = np.where(np.abs(r) < 1.0, 1.0 + expm1_r, np.exp(r))
+    return decay, ramp - expm1_r, -ramp
 
 
 def _phi_series(r):
@@ -254,14 +284,18 @@ def forced_lag(decay, forcing, z0):
     return linear_recurrence(decay, forcing, z0)
 
 
-def linear_recurrence(a, b, z0, block=256):
+def linear_recurrence(a, b, z0, block=None):
     """Solve ``z[n+1] = a[n] z[n] + b[n]`` for n = 0..N-1 along axis 0; return z[1:].
 
-    Two levels: within blocks of ``block`` samples, a sequential sweep run for all
-    blocks at once gives the response from zero state s and the running product
-    of a; then one short sweep carries each block's final state into the next,
-    and ``z = s + prod(a) z_block_start``. Same values as the plain loop up to
-    rounding (every operation is a product of decays in (0, 1] or a sum).
+    The decays ``a`` lie in (0, 1]. In blocks of samples, with the running product
+    ``P_j = a_0 ... a_j`` of a block and its start state c,
+    ``z_{j+1} = P_j (c + sum_{k <= j} b_k / P_k)``: one cumulative product and one
+    cumulative sum a block (numpy's, in C), then a short sweep in floats carries each
+    block's end state into the next. The blocks are as long as ``block`` (all N when
+    None), and short enough that P stays above e^-600 (so b / P cannot overflow):
+    decays below e^-75 count as e^-75, which changes z by less than 1e-32 of its
+    previous value. Same values as the plain loop up to rounding: the rounding of the
+    sums grows as the plain loop's does, ``eps max|z| / (1 - a)``.
 
     Examples
     --------
@@ -269,31 +303,42 @@ def linear_recurrence(a, b, z0, block=256):
     [1.0, 1.5, 1.75]
     """
     n = a.shape[0]
-    nb = -(-n // block)
-    tail = a.shape[1:]
-    # Sample i block + j sits at [j, i], so each step of the sweep reads one contiguous
-    # row of every block (padded with a = 1, b = 0).
-    a_t, b_t = np.ones((block, nb) + tail), np.zeros((block, nb) + tail)
-    whole, rest = divmod(n, block)
-    for source, target in ((a, a_t), (b, b_t)):
-        target[:, :whole] = np.moveaxis(source[:whole * block].reshape((whole, block) + tail),
-                                        0, 1)
-        target[:rest, whole:whole + 1] = source[whole * block:, None]
-    s = np.empty_like(b_t)
-    prod = np.empty_like(a_t)
-    s[0] = b_t[0]
-    prod[0] = a_t[0]
-    for j in range(1, block):
-        np.multiply(a_t[j], s[j - 1], out=s[j])
-        s[j] += b_t[j]
-        np.multiply(a_t[j], prod[j - 1], out=prod[j])
-    start = np.empty((nb,) + tail)
-    carry = np.asarray(z0, dtype=float)
-    for i in range(nb):
-        start[i] = carry
-        carry = prod[-1, i] * carry + s[-1, i]
-    z = s + prod * start
-    return np.moveaxis(z, 0, 1).reshape((nb * block,) + tail)[:n]
+    tail = b.shape[1:]
+    out = np.empty((n,) + tail)
+    if not out.size:
+        return out
+    smallest = float(a.min())
+    if smallest < _DECAY_FLOOR:
+        a, smallest = np.maximum(a, _DECAY_FLOOR), _DECAY_FLOOR
+    length = n if smallest >= 1.0 else max(int(_PRODUCT_LOG / -math.log(smallest)), 1)
+    length = min(length, n, block or n)
+    whole = n // length
+    groups = [(0, whole, length)] + ([(whole * length, 1, n - whole * length)]
+                                     if whole * length < n else [])
+    blocks = []
+    for first, count, size in groups:
+        span, shape = slice(first, first + count * size), (count, size) + tail
+        product = np.cumprod(a[span].reshape(shape), axis=1)
+        total = np.divide(b[span].reshape(shape), product)
+        np.cumsum(total, axis=1, out=total)
+        blocks.append((span, shape, product, total))
+    # The start state of every block, lane by lane: c' = P_end (c + S_end).
+    ends = [np.concatenate([x[:, -1].reshape(x.shape[0], -1) for x in parts]).T.tolist()
+            for parts in zip(*((product, total) for _, _, product, total in blocks))]
+    starts = []
+    for products, totals, carry in zip(*ends, np.broadcast_to(z0, tail).ravel().tolist()):
+        lane = []
+        for product_end, total_end in zip(products, totals):
+            lane.append(carry)
+            carry = product_end * (carry + total_end)
+        starts.append(lane)
+    starts = np.array(starts).T.reshape((-1,) + tail)
+    first_block = 0
+    for span, shape, product, total in blocks:
+        total += starts[first_block:first_block + shape[0], None]
+        np.multiply(product, total, out=out[span].reshape(shape))
+        first_block += shape[0]
+    return out
 
 
 def neighbour_slopes(t, v):
