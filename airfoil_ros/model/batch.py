@@ -16,9 +16,10 @@ q           (N,)         nondimensional pitch rate alpha_dot c / V [-]
 mach        (N,)         Mach number at the last instant [-]
 ==========  ===========  ===============================================
 
-One ``BatchModel.step`` is the same arithmetic as ``Model.step`` of each
-section in the same order, on arrays: a section equals an independent ``Model``
-to rounding (the exponentials are numpy's instead of math's).
+One ``BatchModel.step`` is the exact step of ``Model.step`` for each section,
+on arrays, with the five lags that enter the outputs as ``v - z`` kept as that
+difference (the constants below): a section equals an independent ``Model`` to
+rounding (``test/test_batch.py``: 1e-13, the Mach floor 0.001 included).
 """
 
 from dataclasses import replace
@@ -42,13 +43,45 @@ _SCALAR_FIELDS = ('chord', 'speed_of_sound', 'kr', 'a1', 'a2', 'b1', 'b2', 'a3',
                   'b4', 'b5')
 
 
-class BatchState(NamedTuple):
-    """What ``BatchModel`` carries between steps (arrays as in the module's table)."""
+class BatchState:
+    """What ``BatchModel`` carries between steps (arrays as in the module's table).
 
-    z: np.ndarray
-    alpha: np.ndarray
-    q: np.ndarray
-    mach: np.ndarray
+    ``BatchState(z, alpha, q, mach)``. A state taken from a model also keeps the
+    model's own working lags, so that restoring it is exact; its ``z`` is
+    formed when first read.
+    """
+
+    _fields = ('z', 'alpha', 'q', 'mach')
+
+    def __init__(self, z, alpha, q, mach):
+        self._z, self.alpha, self.q, self.mach = z, alpha, q, mach
+        self.working_lags = None
+
+    @classmethod
+    def of_working_lags(cls, lags, alpha, q, mach):
+        """Return the state of working lags y (8, N) (the module's constants) at (alpha, q)."""
+        state = cls(None, alpha, q, mach)
+        state.working_lags = lags
+        return state
+
+    @property
+    def z(self) -> np.ndarray:
+        """Return the eight lags of each section, (N, 8)."""
+        if self._z is None:
+            lags = self.working_lags
+            drives = _INPUT_MAP @ np.array((self.alpha, self.q))
+            self._z = np.subtract(drives, lags, where=_AS_DIFFERENCE[:, None],
+                                  out=lags.copy()).T
+        return self._z
+
+    def __iter__(self):
+        """Unpack as (z, alpha, q, mach)."""
+        return iter((self.z, self.alpha, self.q, self.mach))
+
+    def __repr__(self):
+        """Show the fields."""
+        return 'BatchState(' + ', '.join(f'{name}={value!r}' for name, value in zip(
+            self._fields, self)) + ')'
 
 
 def section_params(params: Union[AirfoilParams, Sequence[AirfoilParams]],
@@ -100,30 +133,73 @@ def section_params(params: Union[AirfoilParams, Sequence[AirfoilParams]],
     return params
 
 
-# The lags' driving inputs from (alpha, q), STATE_NAMES order (attached.py's map):
-# alpha_34 = alpha + q/2 for circ_1 and circ_2, alpha or q itself for the others.
-# circ_1, circ_2 and circ_m_q enter the outputs as themselves, the other five as
-# (input - lag). The batch keeps the first three negated (z' = SIGN z, exact), so
-# that one subtraction ``impulsive input - z'`` gives every output term w at once:
-# 0 - (-z) = z for those three, v - z (formed first, as Model does) for the others.
+# The working state: each section's eight lags as the terms its outputs take. The
+# output equations (``attached.lag_loads``) use circ_1, circ_2 and circ_m_q as
+# themselves and the other five as ``v - z`` (v the lag's driving input): the batch
+# keeps those five as ``y = v - z`` (z = v - y exact), so that the outputs are one
+# product of the gains with y, with no difference formed at a step (their 1/M factors
+# would cancel in floating point at low Mach if ``v`` and ``z`` were weighted apart).
+# From z1 = E z0 + W0 v0 + W1 v1 (+ S0 s0 + S1 s1) of lags.py and E + W0 + W1 = 1:
+#     y1 = v1 - z1 = E y0 + (1 - W1) (v1 - v0) - S0 s0 - S1 s1.
 _ENTERS_ITSELF = np.array([True, True, False, False, False, False, True, False])
-_SIGN = np.where(_ENTERS_ITSELF, -1.0, 1.0)[:, None]
-_IMPULSIVE = np.where(_ENTERS_ITSELF, 0.0, 1.0)[:, None]
-# Slots of a step's working array (6, 8, N): the lag update is one product of the
-# weights with the slots 0..2 (first-order hold: z', v'0, v'1) or 0..4 (cubic hold:
-# also the driving rates v'0', v'1' of both ends) and one sum over them; the
-# impulsive inputs v1 (``_IMPULSIVE`` rows) follow, in slot 3 or 5.
-Z, DRIVE_OLD, DRIVE_NEW = range(3)
-LINEAR_SLOTS, CUBIC_SLOTS = 3, 5
-# One matrix product turns the inputs into every driving input a step needs, each
-# product by 0, +-0.5 or +-1 exact and alpha + 0.5 q rounded once, as in Model:
-# [alpha; q] (2, N) -> slots 2..3 (16, N), or [alpha; q; alpha_dot0; q_dot0;
-# alpha_dot1; q_dot1] (6, N) -> slots 2..5 (32, N).
-_LINEAR_DRIVES = np.vstack((_SIGN * _INPUT_MAP, _IMPULSIVE * _INPUT_MAP))
-_CUBIC_DRIVES = np.zeros((32, 6))
-_CUBIC_DRIVES[:8, :2] = _CUBIC_DRIVES[8:16, 2:4] = _CUBIC_DRIVES[16:24, 4:6] = (
-    _SIGN * _INPUT_MAP)
-_CUBIC_DRIVES[24:, :2] = _IMPULSIVE * _INPUT_MAP
+_AS_DIFFERENCE = ~_ENTERS_ITSELF
+# Slots of the working array (7, 8, N): the working lags y in slot 3 between the two
+# slots of driving inputs v, which take turns (a step's new inputs land in one, the
+# previous step's stay in the other: nothing is copied), each with the slots of the
+# cubic hold's driving rates v0', v1' on its outer side:
+#     0 v0'   1 v1'   2 v (turn 0 new)   3 y   4 v (turn 1 new)   5 v0'   6 v1'
+# so that in either turn the inputs' matrix product writes one contiguous block and
+# the new lags are one product of the weights with one contiguous window of slots
+# (2..4, first-order hold; 0..4 or 2..6, cubic) and one sum over it, into slot 3.
+SLOTS, LAGS = 7, 3
+# The weights of lags.py in this order: E, W0, W1 (first-order hold: E, P, Q), S0, S1.
+_E, _W0, _W1, _S0, _S1 = range(5)
+
+
+class _Turn(NamedTuple):
+    """Where a step's inputs go and which weights meet which slot, in one turn."""
+
+    new: int                # slot of the new driving inputs
+    old: int                # slot of the previous step's
+    linear: slice           # the first-order hold's window of slots
+    linear_order: tuple     # its weights, slot by slot
+    cubic: slice            # the cubic hold's window of slots
+    cubic_order: tuple
+    cubic_block: slice      # the slots its inputs' product writes
+    cubic_drives: np.ndarray
+
+
+class _Plan(NamedTuple):
+    """The arrays of one hold in one turn (views of the working array)."""
+
+    drives: np.ndarray      # the inputs' matrix, (8, 2) or (24, 6)
+    driven: np.ndarray      # the slots it writes, (8 or 24, N)
+    new: np.ndarray         # the new driving inputs v, (8, N)
+    window: np.ndarray      # the weights' window of slots
+    terms: np.ndarray       # the products of the weights and the window
+
+
+# The rows of v that are alpha and q themselves (``_INPUT_MAP``).
+_ALPHA_ROW, _Q_ROW = 2, 3
+
+
+def _drives(*blocks):
+    # One matrix product turns the inputs into the driving inputs a step needs, each
+    # product by 0, 0.5 or 1 exact and alpha + 0.5 q rounded once, as in Model:
+    # [alpha; q] (2, N) -> (8, N), or [alpha; q; alpha_dot0; q_dot0; alpha_dot1;
+    # q_dot1] (6, N) -> the three slots of ``blocks`` (input pairs 0, 1, 2), (24, N).
+    drives = np.zeros((24, 6))
+    for row, pair in enumerate(blocks):
+        drives[8 * row:8 * row + 8, 2 * pair:2 * pair + 2] = _INPUT_MAP
+    return drives
+
+
+_TURNS = (
+    _Turn(2, 4, slice(2, 5), (_W1, _E, _W0), slice(0, 5), (_S0, _S1, _W1, _E, _W0),
+          slice(0, 3), _drives(1, 2, 0)),
+    _Turn(4, 2, slice(2, 5), (_W0, _E, _W1), slice(2, 7), (_W0, _E, _W1, _S0, _S1),
+          slice(4, 7), _drives(0, 1, 2)),
+)
 # The weight of the dot product that tells finite inputs (``BatchModel._inputs``).
 _TINY = 2.0 ** -1000
 # Cached weights of distinct (hold, Mach, step) kept at most (a Mach that varies at
@@ -151,19 +227,6 @@ def _first_bad(name, array):
 def _read_only(array):
     array.flags.writeable = False
     return array
-
-
-class _Work(NamedTuple):
-    """One of the two working arrays (they alternate: a step reads one, writes the other)."""
-
-    slots: np.ndarray           # (6, 8, N), slots as ``Z``, ``DRIVE_OLD``, ...
-    linear_drives: np.ndarray   # slots 2..3 as (16, N)
-    cubic_drives: np.ndarray    # slots 2..5 as (32, N)
-
-    @classmethod
-    def empty(cls, n):
-        slots = np.zeros((6, 8, n))
-        return cls(slots, slots[2:4].reshape(16, n), slots[2:].reshape(32, n))
 
 
 class Sections:
@@ -255,10 +318,11 @@ class BatchModel(Sections):
 
     Notes
     -----
-    A step costs a fixed number of numpy calls whatever N (about 17: one matrix
-    product for every driving input, one product and one sum for the eight lags,
-    one ``einsum`` for C_N, C_M and alpha_E, then C_C and C_D); the
-    weights and output gains are computed once per Mach and step and cached.
+    A step costs a fixed number of numpy calls whatever N (about 11: the inputs
+    stacked and checked by one dot product, one matrix product for every driving
+    input, one product and one sum for the eight lags, one matrix product for
+    C_N, C_M and alpha_E, then C_C and C_D); the weights and output gains are
+    computed once per Mach and step and cached.
 
     Examples
     --------
@@ -284,11 +348,19 @@ class BatchModel(Sections):
         self.initial = initial
         low_high = np.array([p.mach_range for p in self.sections])
         self._mach_low, self._mach_high = low_high[:, 0], low_high[:, 1]
-        self._work, self._spare = _Work.empty(n), _Work.empty(n)
-        self._terms = np.empty((6, 8, n))
-        self._lag_terms = np.empty((8, n))
-        self._sin_cos = np.empty((2, n))
+        self._slots = slots = np.zeros((SLOTS, 8, n))
+        self._lags = slots[LAGS]
+        terms = np.empty((5, 8, n))
+        self._plans = tuple(tuple(
+            _Plan(drives, driven, slots[turn.new], slots[window],
+                  terms[:window.stop - window.start])
+            for drives, driven, window in (
+                (_INPUT_MAP, slots[turn.new], turn.linear),
+                (turn.cubic_drives, slots[turn.cubic_block].reshape(24, n), turn.cubic)))
+            for turn in _TURNS)
         self._tiny = {(rows, n): np.full(rows * n, _TINY) for rows in (2, 6)}
+        self._sin_cos = np.empty((2, n))
+        self._sin, self._cos = self._sin_cos
         self._weights_cache = {}
         self._weights = self._weights_mach = self._weights_kind = None
         self._mach_given = self._mach_checked = None
@@ -298,8 +370,8 @@ class BatchModel(Sections):
 
     def reset(self) -> None:
         """Forget the state: the next ``step`` sets it again from ``initial``."""
-        self._inputs_now = None
-        self._mach = None
+        self._mach = None                # None: no state
+        self._turn = 0
 
     @property
     def state(self) -> Optional[BatchState]:
@@ -308,47 +380,56 @@ class BatchModel(Sections):
         ``z`` is a new array; alpha, q and mach are read-only arrays that no
         later step changes.
         """
-        if self._inputs_now is None:
+        if self._mach is None:
             return None
-        inputs = self._inputs_now
-        return BatchState((_SIGN * self._work.slots[Z]).T, inputs[0], inputs[1], self._mach)
+        # one copy of the slots 2..4: the driving inputs of both turns and the lags
+        kept = self._slots[2:5].copy()
+        kept.flags.writeable = False
+        drives = kept[_TURNS[self._turn].old - 2]
+        return BatchState.of_working_lags(kept[LAGS - 2], drives[_ALPHA_ROW], drives[_Q_ROW],
+                                          self._mach)
 
     @state.setter
     def state(self, value):
         if value is None:
             self.reset()
             return
-        z = state_lags(value, self.count)
+        lags = getattr(value, 'working_lags', None)
+        if lags is None or lags.shape != self._lags.shape:
+            lags = None
+            z = state_lags(value, self.count).T
         alpha, q = self._checked_inputs(value.alpha, value.q, None, None)
         mach = self._checked_mach(value.mach)
-        inputs = _read_only(np.array((alpha, q)))
-        slots = self._work.slots
-        np.multiply(_SIGN, z.T, out=slots[Z])
-        np.matmul(_LINEAR_DRIVES[:8], inputs, out=slots[DRIVE_OLD])
-        self._inputs_now, self._mach = inputs, mach
+        drives = self._slots[_TURNS[self._turn].old]
+        np.dot(_INPUT_MAP, (alpha, q), out=drives)
+        if lags is not None:                    # taken from a model: exact
+            np.copyto(self._lags, lags)
+        else:
+            np.copyto(self._lags, z)
+            np.subtract(drives, z, where=_AS_DIFFERENCE[:, None], out=self._lags)
+        self._mach = mach
 
-    def _inputs(self, alpha, q, start_rates, end_rates):
-        """Return the step's inputs as a new read-only (2, N) or (6, N) array, checked finite.
+    def _drive(self, plan, alpha, q, start_rates, end_rates):
+        """Write the step's driving inputs (``plan.driven``) from its inputs, checked finite.
 
-        The usual call (arrays of N floats) costs one stacking and one dot product
-        with ``_TINY``: finite for finite values (at most 6 N 2**24), NaN or
+        The usual call (arrays of N floats) costs one stacking, one dot product
+        with ``_TINY`` (finite for finite values, at most 6 N 2**24; NaN or
         infinite otherwise, and no floating-point warning but for +inf and -inf
-        together (a product with zeros would warn at any inf).
+        together, where a product with zeros would warn at any inf) and the
+        matrix product. Otherwise ``_checked_inputs`` names the first bad input.
         """
         if (start_rates is None) != (end_rates is None):
             raise ModelInputError('start_rates and end_rates go together: give both (cubic '
                                   'hold) or neither (first-order hold)')
         try:
-            parts = (alpha, q) if start_rates is None else (alpha, q, *start_rates,
-                                                            *end_rates)
-            inputs = np.array(parts, dtype=float)
+            inputs = np.array((alpha, q) if start_rates is None else (
+                alpha, q, *start_rates, *end_rates), dtype=float)
         except (TypeError, ValueError):
             inputs = None
         tiny = self._tiny.get(None if inputs is None else inputs.shape)
         if tiny is None or not math.isfinite(np.dot(inputs.reshape(-1), tiny)):
             inputs = np.array(self._checked_inputs(alpha, q, start_rates, end_rates))
-        inputs.flags.writeable = False
-        return inputs
+        np.dot(plan.drives, inputs, out=plan.driven)
 
     def _checked_inputs(self, alpha, q, start_rates, end_rates):
         """(alpha, q[, rates...]) as (N,) arrays; ModelInputError naming the first bad."""
@@ -394,14 +475,12 @@ class BatchModel(Sections):
         return _read_only(mach)
 
     def _step_weights(self, cubic, mach, h):
-        """(5 or 3, 8, N) weights of the slots for the step from ``self._mach`` to ``mach``.
+        """Weights of the slots for the step from ``self._mach`` to ``mach``, by turn.
 
-        Cached by hold, Mach and step; while a Mach holds, ``mach`` is the same
-        object as ``self._mach`` and the key is skipped.
+        A pair (turn 0, turn 1) of (3 or 5, 8, N) arrays, each in the order of its
+        turn's window of slots. Cached by hold, Mach and step; while a Mach holds,
+        ``mach`` is the same object as ``self._mach`` and ``step`` skips the key.
         """
-        if mach is self._mach and mach is self._weights_mach and (
-                cubic, h) == self._weights_kind:
-            return self._weights
         mach_mid = 0.5 * (self._mach + mach)
         key = (cubic, mach_mid.tobytes(), h)
         weights = self._weights_cache.get(key)
@@ -413,24 +492,30 @@ class BatchModel(Sections):
                 weights = np.array((e, w0, w1, s0 * h, s1 * h))
             else:
                 weights = np.array(hold_weights_array(rates, h))
+            # the lags kept as y = v - z (the module's constants): E y0 + (1 - W1)
+            # (v1 - v0) - S0 s0 - S1 s1
+            difference = weights[:, _AS_DIFFERENCE]
+            gain = 1.0 - difference[2]
+            difference[1], difference[2], difference[3:] = -gain, gain, -difference[3:]
+            weights[:, _AS_DIFFERENCE] = difference
+            order = 'cubic_order' if cubic else 'linear_order'
+            weights = tuple(weights[list(getattr(turn, order))] for turn in _TURNS)
             if len(self._weights_cache) >= _WEIGHTS_CACHE_SIZE:
                 self._weights_cache.clear()
             self._weights_cache[key] = weights
         self._weights, self._weights_mach, self._weights_kind = weights, mach, (cubic, h)
         return weights
 
-    def _output_coefficients(self, mach):
-        """(G, C_N_alpha) at the sections' Mach; G is (3, 8, N), cached while Mach holds.
+    def _output_gains(self, mach):
+        """Return (G, shared): the gains of the outputs' rows on y, cached while Mach holds.
 
-        The output equations (``attached.lag_loads``) are linear in
-        ``w = (z1, z2, v3 - z3, v4 - z4, v5 - z5, v6 - z6, z7, v8 - z8)`` (v the
-        driving inputs): ``(C_M, C_N, alpha_E) = sum_i G[:, i] w_i``, one
-        ``einsum`` instead of a dozen operations on (N,) arrays. The
-        differences ``v_i - z_i`` are formed first, as ``Model`` does: their 1/M
-        factors would otherwise cancel in floating point at low Mach.
+        The output equations (``attached.lag_loads``) are linear in the working
+        lags y (the module's constants): ``(C_N, C_N_alpha alpha_E, C_M, alpha_E) =
+        sum_i G[:, i] y_i``. When every section has the same gains (one Mach and
+        one airfoil but the chord: the decay rates depend on the chord, the gains
+        do not), G is (4, 8) and the outputs are one matrix product; otherwise
+        G is (4, 8, N), one ``einsum``.
         """
-        if mach is self._output_mach:
-            return self._outputs
         key = mach.tobytes()
         self._output_mach = mach
         if key != self._output_key:
@@ -440,11 +525,14 @@ class BatchModel(Sections):
                              for s, m in zip(self.sections, mach)])
             inv_m = 1.0 / mach
             zero = np.zeros_like(mach)
-            cn_row = (cna * p.a1, cna * p.a2, 4.0 * inv_m, inv_m, zero, zero, zero, zero)
+            cn_c_row = (cna * p.a1, cna * p.a2, zero, zero, zero, zero, zero, zero)
+            cn_row = cn_c_row[:2] + (4.0 * inv_m, inv_m, zero, zero, zero, zero)
             cm_row = ((0.25 - x_ac) * cna * p.a1, (0.25 - x_ac) * cna * p.a2, zero, zero,
                       -p.a3 * inv_m, -p.a4 * inv_m, -cna / 16.0, -7.0 / 12.0 * inv_m)
             alpha_e_row = (p.a1, p.a2, zero, zero, zero, zero, zero, zero)
-            self._outputs = (np.array([cm_row, cn_row, alpha_e_row]), cna)
+            gains = np.array([cn_row, cn_c_row, cm_row, alpha_e_row])
+            shared = bool((gains == gains[:, :, :1]).all())
+            self._outputs = (np.ascontiguousarray(gains[:, :, 0]) if shared else gains, shared)
             self._output_key = key
         return self._outputs
 
@@ -474,41 +562,38 @@ class BatchModel(Sections):
             A non-finite input or a Mach out of a section's range (named by
             index); the state is unchanged.
         """
-        inputs = self._inputs(alpha, q, start_rates, end_rates)
-        mach = self._mach_of(mach)
         cubic = start_rates is not None
-        work, new = self._work, self._spare
-        first = self._inputs_now is None
-        if not first:
+        turn = self._turn
+        plan = self._plans[turn][cubic]
+        self._drive(plan, alpha, q, start_rates, end_rates)
+        mach = self._mach_of(mach)
+        lags = self._lags
+        if self._mach is None:                  # the first step: z = v or z = 0
+            np.multiply(plan.new, _ENTERS_ITSELF[:, None] == (self.initial == 'steady'),
+                        out=lags)
+        else:
             h = self.dt if periods == 1 else self.dt * check_periods(periods)
-            weights = self._step_weights(cubic, mach, h)
-        if cubic:
-            np.matmul(_CUBIC_DRIVES, inputs, out=work.cubic_drives)
-            used = CUBIC_SLOTS
-        else:
-            np.matmul(_LINEAR_DRIVES, inputs, out=work.linear_drives)
-            used = LINEAR_SLOTS
-        slots, lags = work.slots, new.slots[Z]
-        if first:
-            lags[...] = slots[DRIVE_NEW] if self.initial == 'steady' else 0.0
-        else:
-            np.add.reduce(np.multiply(weights, slots[:used], out=self._terms[:used]),
-                          axis=0, out=lags)
-        np.copyto(new.slots[DRIVE_OLD], slots[DRIVE_NEW])
-        self._work, self._spare = new, work
-        self._inputs_now, self._mach = inputs, mach
-        terms = np.subtract(slots[used], lags, out=self._lag_terms)
-        gains, cn_alpha = self._output_coefficients(mach)
-        outputs = np.einsum('kin,in->kn', gains, terms)      # (C_M, C_N, alpha_E) rows
-        # rows C_M, C_N, alpha_E; alpha_E becomes C_C = (C_N_alpha alpha_E) alpha_E, and
-        # C_D = C_N sin(alpha) - C_C cos(alpha) is one product of the rows C_N, C_C
-        alpha_e = outputs[2]
-        np.multiply(cn_alpha * alpha_e, alpha_e, out=alpha_e)
-        sin_cos = self._sin_cos
-        np.sin(inputs[0], out=sin_cos[0])
-        np.cos(inputs[0], out=sin_cos[1])
-        parts = outputs[1:] * sin_cos
-        return Airloads(outputs[1], outputs[0], outputs[2], parts[0] - parts[1])
+            if mach is self._mach and mach is self._weights_mach and (
+                    cubic, h) == self._weights_kind:
+                weights = self._weights              # the usual step: nothing changed
+            else:
+                weights = self._step_weights(cubic, mach, h)
+            np.add.reduce(np.multiply(weights[turn], plan.window, out=plan.terms), axis=0,
+                          out=lags)
+        self._turn = 1 - turn
+        self._mach = mach
+        gains, shared = self._outputs if mach is self._output_mach else (
+            self._output_gains(mach))
+        outputs = np.dot(gains, lags) if shared else np.einsum('kin,in->kn', gains, lags)
+        cn, cc, cm, alpha_e = outputs
+        # C_C = (C_N_alpha alpha_E) alpha_E; C_D = C_N sin(alpha) - C_C cos(alpha) is
+        # one product of the rows C_N, C_C
+        np.multiply(cc, alpha_e, out=cc)
+        alpha = plan.new[_ALPHA_ROW]
+        np.sin(alpha, out=self._sin)
+        np.cos(alpha, out=self._cos)
+        lift, chord = outputs[:2] * self._sin_cos
+        return Airloads(cn, cm, cc, lift - chord)
 
 
 def simulate_sections(params, t, alpha, q, mach, initial: str = 'steady',
