@@ -129,6 +129,26 @@ def test_state_round_trip_and_reset():
     np.testing.assert_allclose(batch.state.z[:, 2], alpha[0], rtol=0, atol=0)  # steady
 
 
+def test_a_state_given_as_lags_restores_to_rounding():
+    """A BatchState built from z (not taken from a model) continues as the model it came from."""
+    batch = BatchModel(unequal_params(), DT)
+    alpha, q, mach = section_inputs(40)
+    for step in range(20):
+        batch.step(alpha[step], q[step], mach[step])
+    taken = batch.state
+    given = BatchState(np.array(taken.z), np.array(taken.alpha), np.array(taken.q),
+                       np.array(taken.mach))
+    other = BatchModel(unequal_params(), DT)
+    other.state = given
+    np.testing.assert_allclose(other.state.z, taken.z, rtol=1e-15, atol=1e-18)
+    for step in range(20, 40):
+        want, got = batch.step(alpha[step], q[step], mach[step]), other.step(
+            alpha[step], q[step], mach[step])
+        for name in ('cn', 'cm', 'cc', 'cd'):
+            np.testing.assert_allclose(getattr(got, name), getattr(want, name), rtol=1e-13,
+                                       atol=1e-13)
+
+
 def test_joint_inputs_use_each_sections_chord_and_pitch_axis():
     axes = np.linspace(0.2, 0.5, N)
     batch = BatchModel(AirfoilParams(), DT, chords=CHORDS, pitch_axes=axes)
