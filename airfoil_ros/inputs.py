@@ -503,26 +503,47 @@ class AlignedInputs:
         sample (or, with the ``mach`` topic, no Mach) was received
         yet, or while ``t_ns`` is still before the first sample.
         """
-        newest = self._newest_known(t_ns, known_ns)
-        if newest is None:
-            return None
-        beyond = t_ns - self.samples.stamps[newest]
-        reach = 0
-        if beyond > 0:
-            policy = self.config.underrun_policy
-            reach = self.config.extrapolation_limit_ns if policy == 'extrapolate' else 0
-            t_ns -= beyond - min(beyond, reach)
-        alpha, q, mach, rates = self._inputs(t_ns, known_ns, newest)
-        if self.sections is not None:
-            clipped_alpha, clipped_q, clipped = self.sections.clip(alpha, q)
-        else:
-            config = self.config
-            clipped_alpha = min(max(alpha, -config.alpha_limit), config.alpha_limit)
-            clipped_q = min(max(q, -config.q_limit), config.q_limit)
-            clipped = clipped_alpha != alpha or clipped_q != q
-        if clipped or beyond > reach:       # held or clipped: the rates do not apply
-            rates = None
-        return clipped_alpha, clipped_q, mach, max(beyond, 0), clipped, rates
+        return self.inputs_over((t_ns,), known_ns)[0]
+
+    def inputs_over(self, instants_ns, known_ns):
+        """Return ``[inputs_at(t_ns, known_ns) for t_ns in instants_ns]``.
+
+        The newest sample, the Mach number and the constants of the kinematics
+        are found once for all the instants (a correction of K extrapolated
+        instants, a late tick's missed instants), then one interval search and
+        one cubic an instant.
+        """
+        config, samples = self.config, self.samples
+        newest = samples.newest_known(known_ns)
+        mach = None
+        if config.mode == 'joint_states':
+            mach = config.fixed_mach or self.mach.value_at(known_ns)
+        if newest < 0 or (mach is None and config.mode == 'joint_states'):
+            return [None] * len(instants_ns)
+        stamps = samples.stamps
+        newest_stamp = stamps[newest]
+        oldest = -math.inf if samples.pruned else stamps[samples.start]
+        reach = config.extrapolation_limit_ns if config.underrun_policy == 'extrapolate' else 0
+        held_from = newest_stamp + reach    # inputs_at's instants: held at the limit
+        motion = self._motion(known_ns, newest, mach)
+        clip = self.sections.clip if self.sections is not None else None
+        alpha_limit, q_limit = config.alpha_limit, config.q_limit
+        given = []
+        for t_ns in instants_ns:
+            if t_ns < oldest:               # before the first sample: nothing yet
+                given.append(None)
+                continue
+            alpha, q, mach, rates = motion(t_ns if t_ns <= held_from else held_from)
+            if clip is not None:
+                clipped_alpha, clipped_q, clipped = clip(alpha, q)
+            else:
+                clipped_alpha = min(max(alpha, -alpha_limit), alpha_limit)
+                clipped_q = min(max(q, -q_limit), q_limit)
+                clipped = clipped_alpha != alpha or clipped_q != q
+            beyond = t_ns - newest_stamp
+            given.append((clipped_alpha, clipped_q, mach, beyond if beyond > 0 else 0, clipped,
+                          None if clipped or beyond > reach else rates))   # held or clipped
+        return given
 
     def _newest_known(self, t_ns, known_ns):
         """Index of the newest sample received before ``known_ns``; None if none is usable."""
@@ -545,42 +566,73 @@ class AlignedInputs:
         self.age_total_ns += t_ns + self.config.delay_ns - newest_stamp
         self.evaluations += 1
 
-    def _interval(self, t_ns, newest):
-        """Return the samples before and after ``t_ns``, its fraction and the length [s].
+    def _motion(self, known_ns, newest, mach):
+        """Return the function of an instant [ns] giving (alpha, q, mach, rates) there.
 
-        The interval around ``t_ns``, the last one up to ``newest`` past it (the
-        fraction then exceeds 1), the first one before the oldest (fraction 0: the
-        oldest is held).
+        Unclipped, from the samples up to ``newest`` (rates: see ``inputs_at``);
+        ``mach``: the ``joint_states`` Mach number. An instant past ``newest`` is
+        extrapolated by the last interval, one before the oldest holds it.
         """
-        samples = self.samples
-        stamps = samples.stamps
-        upper = min(bisect_left(stamps, t_ns, samples.start + 1, newest + 1), newest)
-        t0, t1 = stamps[upper - 1], stamps[upper]
-        values = samples.values
-        return values[upper - 1], values[upper], max(t_ns - t0, 0) / (t1 - t0), (t1 - t0) * 1e-9
+        config, params, samples = self.config, self.airfoil, self.samples
+        stamps, values, first = samples.stamps, samples.values, samples.start + 1
 
-    def _inputs(self, t_ns, known_ns, newest):
-        """Return (alpha, q, mach, rates) at ``t_ns`` (rates: see ``inputs_at``)."""
-        config, params = self.config, self.airfoil
-        samples = self.samples
+        def interval(t_ns):
+            """Return the samples before and after ``t_ns``, its fraction, the length [s]."""
+            upper = bisect_left(stamps, t_ns, first, newest + 1)
+            upper = upper if upper < newest else newest
+            t0 = stamps[upper - 1]
+            length = stamps[upper] - t0
+            return (values[upper - 1], values[upper], (t_ns - t0 if t_ns > t0 else 0) / length,
+                    length * 1e-9)
+
         if self.sections is not None:
-            return self._section_inputs(t_ns, known_ns, newest)
+            return self._section_motion(interval, newest, mach)
         if newest == samples.start:                 # one sample: held, no slopes
-            values = samples.values[newest]
-            if config.mode == 'stamped':
-                alpha, mach = values[0], values[1]
-                return alpha, 0.0 if config.derivative_q else values[2], mach, None
-            mach = config.fixed_mach or self.mach.value_at(known_ns)
-            theta, theta_dot, _, h_dot = values
-            return joint_inputs(theta, 0.0 if theta_dot != theta_dot else theta_dot,
-                                0.0 if h_dot != h_dot else h_dot, mach, params.chord,
-                                params.speed_of_sound, config.pitch_axis,
-                                config.alpha_offset) + (mach, None)
-        before, after, s, h = self._interval(t_ns, newest)
+            held = self._held_inputs(values[newest], mach)
+            return lambda t_ns: held
         cubic = config.interpolation == 'hermite'
         if config.mode == 'stamped':
+            return self._stamped_motion(interval, cubic)
+        speed, chord = mach * params.speed_of_sound, params.chord
+        arm = (config.pitch_axis - 0.25) * chord
+        offset, plunge = config.alpha_offset, bool(config.plunge_joint)
+
+        def joint_motion_at(t_ns):
+            before, after, s, h = interval(t_ns)
+            theta, theta_dot, theta_ddot = joint_motion(s, h, before[0], before[1], after[0],
+                                                        after[1], cubic)
+            h_dot = h_ddot = 0.0            # no plunge joint: h = 0
+            if plunge:
+                _, h_dot, h_ddot = joint_motion(s, h, before[2], before[3], after[2],
+                                                after[3], cubic)
+            # joint_inputs, and its d/dt at constant V: the rates of the model's cubic hold
+            alpha = theta + offset - (h_dot + arm * theta_dot) / speed
+            if theta_ddot is None or h_ddot is None:
+                return alpha, theta_dot * chord / speed, mach, None
+            return (alpha, theta_dot * chord / speed, mach,
+                    (theta_dot - (h_ddot + arm * theta_ddot) / speed, theta_ddot * chord / speed))
+
+        return joint_motion_at
+
+    def _held_inputs(self, sample, mach):
+        """(alpha, q, mach, None) of a single sample, held (no slopes)."""
+        config, params = self.config, self.airfoil
+        if config.mode == 'stamped':
+            return sample[0], 0.0 if config.derivative_q else sample[2], sample[1], None
+        theta, theta_dot, _, h_dot = sample
+        return joint_inputs(theta, 0.0 if theta_dot != theta_dot else theta_dot,
+                            0.0 if h_dot != h_dot else h_dot, mach, params.chord,
+                            params.speed_of_sound, config.pitch_axis,
+                            config.alpha_offset) + (mach, None)
+
+    def _stamped_motion(self, interval, cubic):
+        """``_motion`` of the ``stamped`` samples (alpha, mach, q)."""
+        config = self.config
+        rate_scale = self.airfoil.speed_of_sound / self.airfoil.chord  # alpha_dot = q M a / c
+
+        def stamped_motion_at(t_ns):
+            before, after, s, h = interval(t_ns)
             mach = linear(s, h, before[1], after[1])[0]
-            rate_scale = params.speed_of_sound / params.chord    # alpha_dot = q M a / c
             if config.derivative_q:
                 alpha, alpha_dot = linear(s, h, before[0], after[0])
                 return alpha, alpha_dot / (mach * rate_scale), mach, None
@@ -592,29 +644,17 @@ class AlignedInputs:
                 after[0], after[2] * after[1] * rate_scale)
             scale = 1.0 / (mach * rate_scale)
             return alpha, alpha_dot * scale, mach, (alpha_dot, alpha_ddot * scale)
-        mach = config.fixed_mach or self.mach.value_at(known_ns)
-        theta, theta_dot, theta_ddot = joint_motion(s, h, before[0], before[1], after[0],
-                                                    after[1], cubic)
-        _, h_dot, h_ddot = joint_motion(s, h, before[2], before[3], after[2], after[3], cubic)
-        alpha, q = joint_inputs(theta, theta_dot, h_dot, mach, params.chord,
-                                params.speed_of_sound, config.pitch_axis, config.alpha_offset)
-        if theta_ddot is None or h_ddot is None:
-            return alpha, q, mach, None
-        # d/dt of joint_inputs at constant V: the rates of the model's cubic hold.
-        speed = mach * params.speed_of_sound
-        alpha_dot = theta_dot - (h_ddot + (config.pitch_axis - 0.25) * params.chord
-                                 * theta_ddot) / speed
-        return alpha, q, mach, (alpha_dot, theta_ddot * params.chord / speed)
 
-    def _section_inputs(self, t_ns, known_ns, newest):
-        """Return a wing's (alpha, q, mach, rates) at ``t_ns``: (N,) arrays (``wing``)."""
+        return stamped_motion_at
+
+    def _section_motion(self, interval, newest, mach):
+        """``_motion`` of a wing: each section's (alpha, q, mach, rates), (N,) arrays."""
         samples, sections = self.samples, self.sections
-        mach = (self.config.fixed_mach or self.mach.value_at(known_ns)
-                if self.config.mode == 'joint_states' else None)
+        mach = mach if self.config.mode == 'joint_states' else None
         if newest == samples.start:
-            return sections.held(samples.values[newest], mach)
-        before, after, s, h = self._interval(t_ns, newest)
-        return sections.between(before, after, s, h, mach)
+            held = sections.held(samples.values[newest], mach)
+            return lambda t_ns: held
+        return lambda t_ns: sections.between(*interval(t_ns), mach)
 
 
 class LatencyBudget:

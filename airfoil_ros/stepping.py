@@ -179,7 +179,7 @@ class Stepper:
                 correction = self._correction_inputs(tick_ns)
                 if instants is None:
                     instants = self.aligned.due(tick_ns, periods, elapsed_ns)
-                inputs = [self.aligned.inputs_at(instant, tick_ns) for instant in instants]
+                inputs = self.aligned.inputs_over(instants, tick_ns) if instants else []
             plan = [(instant, given) for instant, given in zip(instants, inputs)
                     if given is not None]
         if correction is not None:
@@ -217,7 +217,7 @@ class Stepper:
         newest = self.aligned.newest_stamp(tick_ns)
         if newest is None or newest < self._provisional[0][0]:
             return None
-        return [self.aligned.inputs_at(instant, tick_ns) for instant, _ in self._provisional]
+        return self.aligned.inputs_over([instant for instant, _ in self._provisional], tick_ns)
 
     def _correct(self, inputs):
         """Re-step the provisional instants from the checkpoint with ``inputs``.

@@ -404,6 +404,44 @@ def test_extrapolation_with_absurd_rates_is_clipped_not_run_away():
         assert abs(alpha) <= 0.5 and abs(q) <= 1.0 and clipped
 
 
+OVER_CASES = {      # InputConfig overrides: each path of the alignment
+    'joint_states hermite': {'mode': 'joint_states', 'interpolation': 'hermite'},
+    'joint_states plunge, pitch axis': {'mode': 'joint_states', 'interpolation': 'hermite',
+                                        'plunge_joint': 'plunge', 'pitch_axis': 0.4,
+                                        'alpha_offset': 0.01},
+    'joint_states linear, mach topic': {'mode': 'joint_states', 'fixed_mach': 0.0},
+    'joint_states clipped': {'mode': 'joint_states', 'interpolation': 'hermite',
+                             'alpha_limit': 0.05},
+    'stamped hermite': {'mode': 'stamped', 'interpolation': 'hermite'},
+    'stamped derivative q': {'mode': 'stamped', 'derivative_q': True},
+    'stamped hold': {'mode': 'stamped', 'interpolation': 'hermite', 'underrun_policy': 'hold'},
+}
+
+
+@pytest.mark.parametrize('overrides', OVER_CASES.values(), ids=OVER_CASES.keys())
+def test_inputs_over_instants_are_inputs_at_each(overrides):
+    # Before the first sample, interpolated, extrapolated up to the limit and held
+    # past it; samples with and without velocities, stamps off the tick grid.
+    values = {'underrun_policy': 'extrapolate', 'fixed_mach': MACH, **overrides}
+    aligned = AlignedInputs(config(**values), PARAMS)
+    aligned.mach.push(MS, 0.5)
+    aligned.mach.push(55 * MS, 0.45)
+    plunge = bool(values.get('plunge_joint'))
+    for i in range(100):
+        t, stamp = i * 1e-3, i * MS + (i % 3) * 100
+        alpha, rate = 0.1 * math.sin(68.0 * t), 6.8 * math.cos(68.0 * t)
+        sample = (alpha, MACH + 0.01 * t, 0.1 * rate) if values['mode'] == 'stamped' else (
+            alpha, rate if i % 17 else math.nan, 0.01 * math.sin(30.0 * t) * plunge,
+            0.3 * math.cos(30.0 * t) * plunge)
+        aligned.samples.push(stamp, i * MS + 1, sample, TOLERANCE)
+    instants = list(range(-5 * MS, 0, 333_333)) + list(range(50 * MS, 120 * MS, 777_777))
+    for known_ns in (5 * MS, 60 * MS, 200 * MS):
+        each = [aligned.inputs_at(t_ns, known_ns) for t_ns in instants]
+        assert aligned.inputs_over(instants, known_ns) == each
+        assert each[0] is None and each[-1] is not None
+        assert each[-1][3] == instants[-1] - aligned.newest_stamp(known_ns)
+
+
 # --- latency budget (issue 15 item 2) --------------------------------------------------
 
 def test_latency_budget_reports_percentiles_the_late_share_and_the_delay_that_covers():
