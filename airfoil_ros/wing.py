@@ -58,7 +58,7 @@ import numpy as np
 
 __all__ = ['WingConfig', 'WingError', 'SectionInputs', 'field_names', 'section_fields',
            'check_layout', 'flat_values', 'logged_wing', 'wing_summary', 'METADATA_KEY',
-           'wing_wrench', 'SECTION_LIMITS', 'MAX_SECTIONS', 'WRENCH_FIELDS']
+           'wing_wrench', 'coefficient_wrench', 'SECTION_LIMITS', 'MAX_SECTIONS', 'WRENCH_FIELDS']
 
 # The most sections a node steps (the message is 7 values a section; see doc/wing.md).
 MAX_SECTIONS = 10_000
@@ -78,6 +78,10 @@ WRENCH_FIELDS = ('force_x', 'force_y', 'force_z', 'torque_x', 'torque_y', 'torqu
 
 # Appended to a message's values: what a sample takes where the message has nothing.
 _ZERO_NAN = np.array((0.0, math.nan))
+# A rigid wing's |alpha| bound (``SectionInputs._rigid_within``) is compared with the
+# limit enlarged by this relative margin's complement: above the few roundings of the
+# sections' own alpha, so that a bound within the limit is a check passed.
+_BOUND_MARGIN = 1e-12
 # The rows of a sample (in errors).
 _STAMPED_ROWS = ('alpha', 'mach', 'q')
 _JOINT_ROWS = ('pitch position', 'pitch velocity', 'plunge position', 'plunge velocity')
@@ -169,12 +173,13 @@ class WingConfig:
 
     @cached_property
     def wrench_weights(self):
-        """Return what ``wing_wrench`` multiplies: c b, and the weights of the strip loads.
+        """Return what ``coefficient_wrench`` multiplies: the weights of the coefficients.
 
-        ``chord_span`` (N,): c_i b_i. ``of_loads`` (6, 3, N): the weight of each
-        section's X_i / q_i, Z_i / q_i and C_M,i (q_i c_i b_i C_C, C_N, C_M over
-        q_i) in each wrench component (``WRENCH_FIELDS``): the twist's turn, then
-        r x F, and T_y = -q_i c_i^2 b_i C_M,i (the module docstring).
+        ``of_coefficients`` (6, 3, N): the weight of each section's C_N, C_M and
+        C_C times M_i^2 (the order of the ``airloads`` fields) in each wrench
+        component (``WRENCH_FIELDS``) over 1/2 rho a^2: c_i b_i times the twist's
+        turn, then r x F, and T_y = -c_i^2 b_i C_M,i (the module docstring);
+        ``of_coefficients_flat`` (6, 3 N) the same.
         """
         arrays = self.arrays
         chord, twist, y = arrays['chords'], arrays['twists'], arrays['positions']
@@ -187,9 +192,10 @@ class WingConfig:
             (y * sin, y * cos, zero),           # T_x = y F_z
             (zero, zero, -chord),               # T_y
             (-y * cos, y * sin, zero)))         # T_z = -y F_x
-        of_loads.setflags(write=False)
-        return SimpleNamespace(chord_span=chord * arrays['spans'], of_loads=of_loads,
-                               of_loads_flat=of_loads.reshape(6, -1))
+        of_coefficients = of_loads[:, (1, 2, 0)] * (chord * arrays['spans'])
+        of_coefficients.setflags(write=False)
+        return SimpleNamespace(of_coefficients=of_coefficients,
+                               of_coefficients_flat=of_coefficients.reshape(6, -1))
 
     def to_dict(self):
         """Plain lists for the log (``from_dict`` reads them back, re-validated)."""
@@ -281,25 +287,36 @@ def wing_wrench(wing, cn, cc, cm, mach, speed_of_sound, density, per_section=Fal
     sections : (6, N) or (6, T, N) ndarray or None
         Each section's force and torque about the origin (lever arm included).
     """
-    weights = wing.wrench_weights
-    # q_i c_i b_i (C_C, C_N, C_M): X_i, Z_i of each strip in its own chord frame and
-    # its moment over c_i
-    strip = dynamic_pressure(density, np.asarray(mach, dtype=float), speed_of_sound) * (
-        weights.chord_span)
     try:                                # the usual call: three arrays of one shape
-        loads = np.array((cc, cn, cm), dtype=float)
+        coefficients = np.array((cn, cm, cc), dtype=float)
     except ValueError:                  # shapes that only broadcast together
-        loads = np.array(np.broadcast_arrays(cc, cn, cm), dtype=float)
-    loads *= strip                      # (3, [T,] N)
-    if loads.ndim == 2:                 # one step: one product-sum for all six
-        total = weights.of_loads_flat @ loads.reshape(-1)
+        coefficients = np.array(np.broadcast_arrays(cn, cm, cc), dtype=float)
+    return coefficient_wrench(wing, coefficients, mach, speed_of_sound, density, per_section)
+
+
+def coefficient_wrench(wing, coefficients, mach, speed_of_sound, density, per_section=False):
+    """``wing_wrench`` of the coefficients' rows (C_N, C_M, C_C), as a step's ``airloads``.
+
+    ``coefficients``: (3, N) or (3, T, N); the rest as ``wing_wrench``'s. One step
+    costs four numpy calls: M^2, its product with the rows, one matrix-vector
+    product for the six components and their factor 1/2 rho a^2
+    (``q_i c_i b_i C = 1/2 rho a^2 c_i b_i M_i^2 C``).
+    """
+    weights = wing.wrench_weights
+    mach = np.asarray(mach, dtype=float)
+    scaled = coefficients * (mach * mach)             # (3, [T,] N)
+    if scaled.ndim == 2:                # one step: one product-sum for all six
+        total = weights.of_coefficients_flat @ scaled.reshape(-1)
     else:
-        total = weights.of_loads_flat @ loads.transpose(1, 0, 2).reshape(
-            loads.shape[1], -1).T
+        total = weights.of_coefficients_flat @ scaled.transpose(1, 0, 2).reshape(
+            scaled.shape[1], -1).T
+    pressure = dynamic_pressure(density, 1.0, speed_of_sound)     # 1/2 rho a^2
+    total *= pressure
     if not per_section:
         return total, None
-    of_loads = weights.of_loads if loads.ndim == 2 else weights.of_loads[:, :, None, :]
-    sections = of_loads[:, 0] * loads[0] + of_loads[:, 1] * loads[1] + of_loads[:, 2] * loads[2]
+    of = weights.of_coefficients if scaled.ndim == 2 else weights.of_coefficients[:, :, None]
+    sections = of[:, 0] * scaled[0] + of[:, 1] * scaled[1] + of[:, 2] * scaled[2]
+    sections *= pressure
     return total, sections
 
 
@@ -336,7 +353,8 @@ class SectionInputs:
         self.speed_of_sound = float(speed_of_sound)
         self.mach_range = mach_range
         self._names = None              # the last message's names and their picks
-        self._velocity = self._picks = None
+        self._velocity = self._picks = self._rigid_picks = None
+        self._within = None             # (alpha, q) of the last rigid inputs within the limits
         self.configure(config)
 
     def configure(self, config):
@@ -345,6 +363,20 @@ class SectionInputs:
         self.rigid = config.mode == 'joint_states' and len(set(self.wing.pitch_joints)) == 1 \
             and len(set(self.wing.plunge_joints)) == 1
         self.offsets = self.wing.arrays['twists'] + config.alpha_offset
+        # A rigid wing's inputs are affine in the joints' four terms (``_rigid_terms``):
+        # alpha = offset + c1 - lever c2, q = c c2, alpha_dot = d1 - lever d2,
+        # q_dot = c d2: rows (alpha, q, alpha_dot, q_dot) x (1, c1, c2, d1, d2), one
+        # matrix-vector product an instant (the first two rows and three terms without
+        # the rates).
+        n, zero, one = self.wing.count, np.zeros(self.wing.count), np.ones(self.wing.count)
+        self._rigid_rows = np.concatenate((
+            np.column_stack((self.offsets, one, -self._lever, zero, zero)),
+            np.column_stack((zero, zero, self.chords, zero, zero)),
+            np.column_stack((zero, zero, zero, one, -self._lever)),
+            np.column_stack((zero, zero, zero, zero, self.chords))))
+        self._rigid_rows_held = np.ascontiguousarray(self._rigid_rows[:2 * n, :3])
+        self._reach = (float(np.abs(self.offsets).max()), float(np.abs(self._lever).max()),
+                       float(self.chords.max()))
 
     # --- one message to one sample ------------------------------------------------------
 
@@ -355,6 +387,16 @@ class SectionInputs:
         are checked at (None: not checked).
         """
         picks, velocity = self._picks_of(names, len(positions), len(velocities))
+        if self.rigid:
+            sample = self._rigid_sample(positions, velocities, velocity)
+            if sample is not None:
+                if mach:
+                    rates = (sample[1], sample[3]) if velocity else (0.0, 0.0)
+                    c1, c2 = self._rigid_terms(sample[0], rates[0], rates[1], mach)
+                    if not self._rigid_within(c1, c2):
+                        self._check_limits(*self.kinematics(sample[0], rates[0], rates[1],
+                                                            mach))
+                return sample
         # one gather from the message's values followed by the constants 0 and NaN
         values = np.concatenate((positions, velocities, _ZERO_NAN))
         sample = values[picks]
@@ -376,19 +418,49 @@ class SectionInputs:
             self._check_limits(*self.kinematics(sample[0], rates[0], rates[1], mach))
         return sample
 
+    def _rigid_sample(self, positions, velocities, velocity):
+        """A rigid wing's sample (theta, theta_dot, h, h_dot) as floats; None if not finite.
+
+        (None: the array path then names the value.)
+        """
+        merged = (*positions, *velocities, 0.0, math.nan)
+        sample = tuple(float(merged[index]) for index in self._rigid_picks)
+        checked = sample if velocity else sample[::2]
+        return sample if all(map(math.isfinite, checked)) else None
+
+    def _rigid_terms(self, theta, theta_dot, h_dot, mach):
+        """Return (c1, c2) = (theta - h_dot / V, theta_dot / V) of a rigid wing (floats)."""
+        speed = mach * self.speed_of_sound
+        return theta - h_dot / speed, theta_dot / speed
+
+    def _rigid_within(self, c1, c2):
+        """Whether every section's alpha and q of the terms (c1, c2) are within the limits.
+
+        A bound, no array: |alpha_i| <= max|offset| + |c1| + max|lever| |c2|, and
+        max |c_i c2| is (max c) |c2| exactly (rounding is monotonic). False: some
+        section may be beyond (``_check_limits`` or ``clip`` then tell).
+        """
+        offset, lever, chord = self._reach
+        config = self.config
+        return ((offset + abs(c1) + lever * abs(c2)) <= config.alpha_limit * (
+            1.0 - _BOUND_MARGIN) and chord * abs(c2) <= config.q_limit)
+
     def _picks_of(self, names, position_count, velocity_count):
         """Index arrays of the message's names, cached while the names repeat."""
         if position_count != len(names) or velocity_count not in (0, len(names)):
             raise InputError(f'{len(names)} names but {position_count} positions and '
                              f'{velocity_count} velocities')
         velocity = velocity_count > 0
+        # (the names of a decoded message are a tuple, of an rclpy message a list)
+        names = names if type(names) is tuple else tuple(names)
         if names != self._names or velocity != self._velocity:
             index = {}
             for position, name in enumerate(names):
                 if index.setdefault(name, position) != position:
                     raise InputError(f'names repeat {name!r}')
             self._picks = self._build_picks(index, len(names), velocity)
-            self._names, self._velocity = list(names), velocity
+            self._rigid_picks = tuple(int(i) for i in self._picks[:, 0])
+            self._names, self._velocity = names, velocity
         return self._picks, velocity
 
     def _build_picks(self, index, count, velocity):
@@ -460,6 +532,12 @@ class SectionInputs:
 
         The joints are (N,) arrays or, for a rigid wing, floats.
         """
+        if self.rigid:
+            c1, c2 = self._rigid_terms(theta, theta_dot, h_dot, mach)
+            alpha, q = np.dot(self._rigid_rows_held, (1.0, c1, c2)).reshape(2, -1)
+            if self._rigid_within(c1, c2):
+                self._within = alpha, q
+            return alpha, q
         speed = mach * self.speed_of_sound
         alpha = self.offsets + (theta - h_dot / speed) - self._lever * (theta_dot / speed)
         return alpha, self.chords * (theta_dot / speed)
@@ -503,8 +581,15 @@ class SectionInputs:
                                                         after[0], after[1], cubic)
             _, h_dot, h_ddot = joint_motion(s, h, before[2], before[3], after[2], after[3],
                                             cubic)
-            acceleration = None if theta_ddot is None or h_ddot is None else (theta_ddot,
-                                                                              h_ddot)
+            if theta_ddot is None or h_ddot is None:
+                return (*self.kinematics(theta, theta_dot, h_dot, mach), float(mach), None)
+            c1, c2 = self._rigid_terms(theta, theta_dot, h_dot, mach)
+            speed = mach * self.speed_of_sound
+            alpha, q, alpha_dot, q_dot = np.dot(self._rigid_rows, (
+                1.0, c1, c2, theta_dot - h_ddot / speed, theta_ddot / speed)).reshape(4, -1)
+            if self._rigid_within(c1, c2):
+                self._within = alpha, q
+            return alpha, q, float(mach), (alpha_dot, q_dot)
         else:                            # rows (theta, h) of position, rate, acceleration
             known = not (math.isnan(before[1, 0]) or math.isnan(after[1, 0]))
             position, rate, acceleration = joint_motion(
@@ -523,6 +608,9 @@ class SectionInputs:
     def clip(self, alpha, q):
         """Clip every section's alpha and q to the limits; return (alpha, q, clipped)."""
         config = self.config
+        within = self._within
+        if within is not None and alpha is within[0] and q is within[1]:
+            return alpha, q, False                   # a rigid wing's bound: no array
         if np.abs(alpha).max() <= config.alpha_limit and np.abs(q).max() <= config.q_limit:
             return alpha, q, False                   # the usual case: two checks
         return (np.clip(alpha, -config.alpha_limit, config.alpha_limit),

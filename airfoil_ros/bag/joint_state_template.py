@@ -42,6 +42,9 @@ class JointStateTemplate:
     ----------
     size : int
         Bytes of every message.
+    positions : (count,) ndarray
+        The positions inside the message's bytes (writable: the next call's
+        bytes carry what is written there).
     """
 
     def __init__(self, names, frame_id):
@@ -73,16 +76,22 @@ class JointStateTemplate:
         self._raw = raw
         self.count = len(names)
         self.size = len(raw)
+        # the positions as float64 in the bytes themselves: written in place
+        self.positions = np.frombuffer(raw, dtype='<f8', count=self.count, offset=self._offset)
 
-    def __call__(self, stamp_ns, values):
+    def __call__(self, stamp_ns, values=None):
         """Return the message's bytes with ``header.stamp`` = ``stamp_ns`` and ``values``.
 
-        ``values``: ``count`` floats (an ndarray, or any sequence numpy takes).
+        ``values``: ``count`` floats (an ndarray, or any sequence numpy takes), or
+        None for the positions as last written (``positions``, e.g. by
+        ``np.copyto`` from another layout: one pass, no intermediate array).
         """
         raw = self._raw
-        values = np.asarray(values, dtype='<f8')
-        if values.shape != (self.count,):
-            raise ValueError(f'{values.size} values for a JointState of {self.count} names')
-        raw[self._offset:self._offset + 8 * self.count] = values.tobytes()
+        if values is not None:
+            values = np.asarray(values, dtype='<f8')
+            if values.shape != (self.count,):
+                raise ValueError(f'{values.size} values for a JointState of {self.count} '
+                                 'names')
+            self.positions[:] = values
         _STAMP.pack_into(raw, 4, *divmod(int(stamp_ns), NS_PER_S))
         return bytes(raw)

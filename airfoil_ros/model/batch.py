@@ -28,8 +28,8 @@ from types import SimpleNamespace
 from typing import NamedTuple, Optional, Sequence, Tuple, Union
 
 from airfoil_ros.model.attached import (
-    _INPUT_MAP, AirfoilParams, Airloads, check_initial, check_periods, decay_rates, HOLDS,
-    ModelInputError, ParameterError, simulate,
+    _INPUT_MAP, _new_loads, AirfoilParams, Airloads, check_initial, check_periods,
+    decay_rates, HOLDS, ModelInputError, ParameterError, simulate,
 )
 from airfoil_ros.model.kinematics import joint_inputs
 from airfoil_ros.model.lags import cubic_hold_weights_array, hold_weights_array
@@ -593,7 +593,7 @@ class BatchModel(Sections):
         np.sin(alpha, out=self._sin)
         np.cos(alpha, out=self._cos)
         lift, chord = outputs[:2] * self._sin_cos
-        return Airloads(cn, cm, cc, lift - chord)
+        return _new_loads((cn, cm, cc, lift - chord))
 
 
 def simulate_sections(params, t, alpha, q, mach, initial: str = 'steady',

@@ -16,7 +16,7 @@ Per step (a ``stepping.Step`` whose values are (fields, N) arrays):
 
 from airfoil_ros.bag.joint_state_template import JointStateTemplate
 from airfoil_ros.interface import AIRLOADS_FRAME
-from airfoil_ros.wing import field_names, flat_values, wing_wrench, WRENCH_FIELDS
+from airfoil_ros.wing import coefficient_wrench, field_names, flat_values, WRENCH_FIELDS
 import numpy as np
 from sensor_msgs.msg import JointState
 
@@ -42,6 +42,14 @@ class WingOutputs:
         self.fields = fields
         self.names = field_names(wing, fields)
         self._airloads = JointStateTemplate(self.names, AIRLOADS_FRAME)
+        # the message's positions, section-major: a step's (fields, N) values go in as
+        # their transpose, one pass
+        self._by_section = self._airloads.positions.reshape(wing.count, len(fields))
+        # the rows C_N, C_M, C_C of a step's values (adjacent in AIRLOADS_FIELDS)
+        self._mach_row = fields.index('mach')
+        self._loads_rows = slice(fields.index('cn'), fields.index('cn') + 3)
+        if tuple(fields[self._loads_rows]) != ('cn', 'cm', 'cc'):
+            raise ValueError(f'fields {fields}: expected cn, cm, cc in a row')
         self._sections_publisher = self._section_wrenches = None
         if node.parameters.value('section_wrenches'):
             self._section_wrenches = JointStateTemplate(field_names(wing, WRENCH_FIELDS),
@@ -67,7 +75,8 @@ class WingOutputs:
 
     def airloads(self, step):
         """Return the CDR bytes of the step's ``airloads`` message."""
-        return self._airloads(step.instant_ns, flat_values(step.values))
+        np.copyto(self._by_section, step.values.T)
+        return self._airloads(step.instant_ns)
 
     def _beyond(self, alpha, limit):
         """Return (section name, alpha) of the largest |alpha| when it exceeds ``limit``."""
@@ -107,10 +116,8 @@ class WingOutputs:
         """Return the integrated wrench (6,) of a step; publish and log the sections'."""
         config = self._node.config
         values = step.values
-        names = self.fields
-        total, sections = wing_wrench(
-            config.wing, values[names.index('cn')], values[names.index('cc')],
-            values[names.index('cm')], values[names.index('mach')],
+        total, sections = coefficient_wrench(
+            config.wing, values[self._loads_rows], values[self._mach_row],
             config.airfoil.speed_of_sound, config.density,
             per_section=self._sections_publisher is not None)
         if self._sections_publisher is not None:

@@ -24,7 +24,8 @@ from airfoil_ros.interface import AIRLOADS_FIELDS, AIRLOADS_FRAME
 from airfoil_ros.nodes.parameters import defaults, node_config
 from airfoil_ros.stepping import Stepper
 from airfoil_ros.tools.bench.wing import SECTION_COUNTS, wing_parameters
-from airfoil_ros.wing import field_names, flat_values, wing_wrench
+from airfoil_ros.wing import coefficient_wrench, field_names
+import numpy as np
 import yaml
 
 __all__ = ['tick_costs', 'main']
@@ -45,6 +46,7 @@ def tick_costs(count, ticks=2000, repeats=3):
     stepper = Stepper(config.run)
     aligned = stepper.aligned
     template = JointStateTemplate(field_names(config.wing, AIRLOADS_FIELDS), AIRLOADS_FRAME)
+    by_section = template.positions.reshape(count, len(AIRLOADS_FIELDS))
     mach = config.inputs.fixed_mach
     clock = time.process_time
     best = None
@@ -56,18 +58,20 @@ def tick_costs(count, ticks=2000, repeats=3):
             theta = 0.07 + 0.05 * math.sin(2.0 * math.pi * 9.0 * t)
             theta_dot = 0.05 * 2.0 * math.pi * 9.0 * math.cos(2.0 * math.pi * 9.0 * t)
             start = clock()
-            sample = aligned.sections.sample(['pitch'], [theta], [theta_dot], mach)
+            # (names as a tuple and values as tuples: what bag.record.decode_joint_state gives)
+            sample = aligned.sections.sample(('pitch',), (theta,), (theta_dot,), mach)
             aligned.samples.push(k * MS, k * MS + 100_000, sample,
                                  config.inputs.clock_tolerance_ns)
             sampled = clock()
             steps = stepper.tick(k * MS + config.inputs.delay_ns)    # its instant: k ms
             stepped = clock()
             for step in steps:
-                template(step.instant_ns, flat_values(step.values))
+                np.copyto(by_section, step.values.T)            # as nodes.wing_outputs
+                template(step.instant_ns)
                 built = clock()
                 values = step.values
-                wing_wrench(config.wing, values[3], values[5], values[4], values[2],
-                            config.airfoil.speed_of_sound, config.density)
+                coefficient_wrench(config.wing, values[3:6], values[2],
+                                   config.airfoil.speed_of_sound, config.density)
                 spent['message'] += built - stepped
                 spent['wrench'] += clock() - built
             spent['sample'] += sampled - start
