@@ -419,9 +419,9 @@ class SectionInputs:
         return sample
 
     def _rigid_sample(self, positions, velocities, velocity):
-        """A rigid wing's sample (theta, theta_dot, h, h_dot) as floats; None if not finite.
+        """Return a rigid wing's sample (theta, theta_dot, h, h_dot) as floats, or None.
 
-        (None: the array path then names the value.)
+        (None: a value is not finite; the array path then names it.)
         """
         merged = (*positions, *velocities, 0.0, math.nan)
         sample = tuple(float(merged[index]) for index in self._rigid_picks)

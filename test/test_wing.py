@@ -227,6 +227,28 @@ def test_bad_joint_messages_are_refused_naming_the_joint_and_section(message, er
         sections.sample(*message, mach=0.3)
 
 
+def test_a_decoded_message_keeps_its_picks():
+    """Names as the decoder gives them (a tuple) are parsed once, not at every sample."""
+    sections = SectionInputs(wing(), A, input_config())
+    sections.sample(('pitch', 'x'), (0.1, 0.2), (1.0, 0.0))
+    picks = sections._picks
+    again = sections.sample(('pitch', 'x'), (0.2, 0.3), (1.5, 0.0))
+    assert sections._picks is picks
+    assert again == (0.2, 1.5, 0.0, 0.0)
+
+
+def test_a_rigid_wing_within_its_limit_but_not_its_bound_is_not_refused():
+    """The rigid wing's bound (max |twist| + |theta|) exceeds the limit; no section does."""
+    built = wing()                                     # twists 0.02, 0, -0.03
+    sections = SectionInputs(built, A, input_config(alpha_limit=0.125))
+    sample = sections.sample(('pitch',), (0.1,), (0.0,), mach=0.3)   # alpha 0.12 at most
+    alpha, q, _, _ = sections.held(sample, 0.3)
+    np.testing.assert_allclose(alpha, [0.12, 0.1, 0.07], rtol=1e-15)
+    assert not sections.clip(alpha, q)[2]
+    with pytest.raises(InputError, match=r"alpha of section 'root' = 0.13"):
+        sections.sample(('pitch',), (0.11,), (0.0,), mach=0.3)
+
+
 def stamped_message(built, alpha, mach, q, drop=()):
     names, positions = [], []
     for index, section in enumerate(built.names):
