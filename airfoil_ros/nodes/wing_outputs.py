@@ -113,7 +113,7 @@ class WingOutputs:
             f'[{low:.4f}, {high:.4f}] rad: its end values are held')
 
     def wrench(self, step):
-        """Return the integrated wrench (6,) of a step; publish and log the sections'."""
+        """Return the integrated wrench (six floats) of a step; publish and log the sections'."""
         config = self._node.config
         values = step.values
         total, sections = coefficient_wrench(
@@ -125,4 +125,6 @@ class WingOutputs:
             self._sections_publisher.publish(data)
             if self._log is not None:
                 self._log.put(self._sections_publisher.topic_name, step.instant_ns, data)
-        return total
+        # six floats: the message's fields take them as they are and the log pickles
+        # a tuple of floats several times faster than an ndarray
+        return tuple(total.tolist())
