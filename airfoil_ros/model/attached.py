@@ -634,11 +634,12 @@ class AttachedLags:
         if value is None:
             self._state = None
             return
-        value = ModelState(tuple(float(x) for x in value.z), float(value.alpha),
-                           float(value.q), float(value.mach))
+        value = _new_state((tuple(map(float, value.z)), float(value.alpha), float(value.q),
+                            float(value.mach)))
         if len(value.z) != 8:
             raise ModelInputError(f'state has {len(value.z)} lags: expected 8')
-        _check_finite('state', value.z)
+        if not all(map(math.isfinite, value.z)):
+            _check_finite('state', value.z)             # raises, naming the value
         self.check(value.alpha, value.q, value.mach)
         self._state = value
 
@@ -713,22 +714,39 @@ class AttachedLags:
         if start_rates is None or end_rates is None:
             raise ModelInputError('start_rates and end_rates go together: give both (cubic '
                                   'hold) or neither (first-order hold)')
-        alpha_dot0, q_dot0 = _end_rates('start_rates', start_rates)
-        alpha_dot1, q_dot1 = _end_rates('end_rates', end_rates)
+        try:
+            alpha_dot0, q_dot0 = start_rates
+            alpha_dot1, q_dot1 = end_rates
+            alpha_dot0, q_dot0 = float(alpha_dot0), float(q_dot0)
+            alpha_dot1, q_dot1 = float(alpha_dot1), float(q_dot1)
+            checked = math.isfinite(alpha_dot0 + q_dot0 + alpha_dot1 + q_dot1)
+        except (TypeError, ValueError):
+            checked = False
+        if not checked:                 # raise naming the pair (or pass: a sum overflowed)
+            alpha_dot0, q_dot0 = _end_rates('start_rates', start_rates)
+            alpha_dot1, q_dot1 = _end_rates('end_rates', end_rates)
         if state is None:
             return _initial_lags(self.initial, alpha, q)
         h = self.dt * (periods if type(periods) is int and periods >= 1
                        else check_periods(periods))
-        weights = self._step_weights(True, 0.5 * (state.mach + mach), h)
-        drive0 = (state.alpha + 0.5 * state.q, state.alpha, state.q)
-        drive1 = (alpha + 0.5 * q, alpha, q)
-        # the slopes h v' of the three driving inputs at both ends
-        slope0 = _drive_slopes(h * alpha_dot0, h * q_dot0)
-        slope1 = _drive_slopes(h * alpha_dot1, h * q_dot1)
-        return tuple(weights[5 * i] * x + weights[5 * i + 1] * drive0[d]
-                     + weights[5 * i + 2] * drive1[d] + weights[5 * i + 3] * slope0[d]
-                     + weights[5 * i + 4] * slope1[d]
-                     for i, (x, d) in enumerate(zip(state.z, _DRIVER)))
+        (e0, a0, b0, c0, d0, e1, a1, b1, c1, d1, e2, a2, b2, c2, d2, e3, a3, b3, c3, d3,
+         e4, a4, b4, c4, d4, e5, a5, b5, c5, d5, e6, a6, b6, c6, d6, e7, a7, b7, c7,
+         d7) = self._step_weights(True, 0.5 * (state.mach + mach), h)
+        z0, z1, z2, z3, z4, z5, z6, z7 = state.z
+        alpha0, q0 = state.alpha, state.q
+        # z_i = E z_i + W0 v_i(start) + W1 v_i(end) + S0 h v_i'(start) + S1 h v_i'(end),
+        # v_i by _DRIVER as in advance (alpha_34 = alpha + q/2 and its slope likewise)
+        a34_0, a34_1 = alpha0 + 0.5 * q0, alpha + 0.5 * q
+        sa0, sq0, sa1, sq1 = h * alpha_dot0, h * q_dot0, h * alpha_dot1, h * q_dot1
+        s34_0, s34_1 = sa0 + 0.5 * sq0, sa1 + 0.5 * sq1
+        return (e0 * z0 + a0 * a34_0 + b0 * a34_1 + c0 * s34_0 + d0 * s34_1,
+                e1 * z1 + a1 * a34_0 + b1 * a34_1 + c1 * s34_0 + d1 * s34_1,
+                e2 * z2 + a2 * alpha0 + b2 * alpha + c2 * sa0 + d2 * sa1,
+                e3 * z3 + a3 * q0 + b3 * q + c3 * sq0 + d3 * sq1,
+                e4 * z4 + a4 * alpha0 + b4 * alpha + c4 * sa0 + d4 * sa1,
+                e5 * z5 + a5 * alpha0 + b5 * alpha + c5 * sa0 + d5 * sa1,
+                e6 * z6 + a6 * q0 + b6 * q + c6 * sq0 + d6 * sq1,
+                e7 * z7 + a7 * q0 + b7 * q + c7 * sq0 + d7 * sq1)
 
     def advance_run(self, alpha, q, mach, periods=1, rates=None) -> np.ndarray:
         """Move the lags through K instants as K calls of ``advance``; return the (K, 8) lags.
