@@ -19,13 +19,20 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 
-def timed_runs(function, repeats):
-    """Run ``function`` ``repeats`` times; return its last result and the times [s]."""
+def timed_runs(function, repeats, cpu_times=None):
+    """Run ``function`` ``repeats`` times; return its last result and the times [s].
+
+    Wall-clock times; with a list ``cpu_times``, the process's CPU time of each run
+    is appended to it as well (on a shared machine the CPU time moves less with
+    the others' load).
+    """
     times = []
     for _ in range(repeats):
-        start = time.perf_counter()
+        start, start_cpu = time.perf_counter(), time.process_time()
         result = function()
         times.append(time.perf_counter() - start)
+        if cpu_times is not None:
+            cpu_times.append(time.process_time() - start_cpu)
     return result, times
 
 
@@ -180,7 +187,10 @@ def run_model_benchmarks(print_line=print, repeats=5):
 
 
 def stall_step_cost(stall, steps=100_000, repeats=5):
-    """Microseconds per ``StallModel.step`` (median, best) through deep stall, M 0.3."""
+    """Microseconds per ``StallModel.step`` through deep stall, M 0.3.
+
+    Returns (median, best) wall time and the best CPU time.
+    """
     params = AirfoilParams(chord=0.61, speed_of_sound=340.0)
     dt = 1e-4
     model = StallModel(params, stall, dt)
@@ -195,31 +205,136 @@ def stall_step_cost(stall, steps=100_000, repeats=5):
         for a, b in zip(alpha, q):
             step(a, b, 0.3)
 
-    _, times = timed_runs(run, repeats)
-    return tuple(1e6 / rate for rate in median_and_best(times, steps))
+    cpu = []
+    _, times = timed_runs(run, repeats, cpu)
+    return tuple(1e6 / rate for rate in median_and_best(times, steps)) + (
+        1e6 * min(cpu) / steps,)
 
 
 def stall_simulate_rate(stall, varying_mach, samples=1_000_000, repeats=5):
-    """Return samples per second of ``simulate_stall`` (median, best) through deep stall."""
+    """Return samples per second of ``simulate_stall`` through deep stall.
+
+    (median, best) of the wall time and the best of the CPU time.
+    """
     params = AirfoilParams(chord=0.61, speed_of_sound=340.0)
     omega = 2 * 0.1 * 0.3 * 340.0 / 0.61
     t = np.arange(samples) * 1e-4
     alpha = np.radians(12 + 10 * np.sin(omega * t))
     mach = 0.3 + 0.04 * np.sin(omega * t / 7) if varying_mach else 0.3
     q = math.radians(10) * omega * np.cos(omega * t) * 0.61 / (mach * 340.0)
-    _, times = timed_runs(lambda: simulate_stall(params, stall, t, alpha, q, mach), repeats)
-    return median_and_best(times, samples)
+    cpu = []
+    _, times = timed_runs(lambda: simulate_stall(params, stall, t, alpha, q, mach), repeats,
+                          cpu)
+    return median_and_best(times, samples) + (samples / min(cpu),)
 
 
 def run_stall_benchmarks(print_line=print, repeats=5):
     """Print the stall model's figures against the targets of issue 9."""
     from airfoil_ros.tools.validate.stall_cases import naca0012_table
     stall = StallParams(naca0012_table())
-    median, best = stall_step_cost(stall, repeats=repeats)
-    print_line(f'  StallModel.step, deep stall:  {median:6.2f} us median, {best:6.2f} us best'
-               '   (target <= 10 us)')
+    median, best, cpu = stall_step_cost(stall, repeats=repeats)
+    print_line(f'  StallModel.step, deep stall:  {median:6.2f} us median, {best:6.2f} us best '
+               f'({cpu:6.2f} us CPU)   (target <= 10 us)')
     for varying in (False, True):
-        median, best = stall_simulate_rate(stall, varying, repeats=repeats)
+        median, best, cpu = stall_simulate_rate(stall, varying, repeats=repeats)
         label = 'varying Mach' if varying else 'constant Mach'
         print_line(f'  simulate_stall 1e6, {label:13s}: {median / 1e6:6.2f} M samples/s '
-                   f'median, {best / 1e6:6.2f} best   (target >= 1 M/s)')
+                   f'median, {best / 1e6:6.2f} best ({cpu / 1e6:5.2f} CPU)   (target >= 1 M/s)')
+
+
+def _cpu_and_wall(function, repeats):
+    """Per-run CPU and wall times [s] of ``function`` (lists of ``repeats``)."""
+    cpu = []
+    _, wall = timed_runs(function, repeats, cpu)
+    return cpu, wall
+
+
+def stepper_costs(steps=20_000, repeats=10):
+    """Microseconds per call of the three steppers through deep stall (M 0.3, 10 kHz).
+
+    Returns {name: (CPU best, CPU median, wall median)} for ``AttachedLags.advance``,
+    ``Model.step`` and ``StallModel.step``, first-order hold.
+    """
+    from airfoil_ros.model.attached import AttachedLags
+    from airfoil_ros.tools.validate.stall_cases import naca0012_table
+    params = AirfoilParams(chord=0.61, speed_of_sound=340.0)
+    dt = 1e-4
+    omega = 2 * 0.1 * 0.3 * 340.0 / 0.61
+    t = np.arange(steps) * dt
+    alpha = np.radians(12 + 10 * np.sin(omega * t)).tolist()
+    q = (math.radians(10) * omega * np.cos(omega * t) * 0.61 / (0.3 * 340.0)).tolist()
+    steppers = {'AttachedLags.advance': AttachedLags(params, dt),
+                'Model.step': Model(params, dt),
+                'StallModel.step': StallModel(params, StallParams(naca0012_table()), dt)}
+    figures = {}
+    for name, stepper in steppers.items():
+        call = stepper.advance if name.startswith('Attached') else stepper.step
+
+        def run(stepper=stepper, call=call):
+            stepper.reset()
+            for a, b in zip(alpha, q):
+                call(a, b, 0.3)
+
+        cpu, wall = _cpu_and_wall(run, repeats)
+        figures[name] = tuple(1e6 * x / steps for x in (min(cpu), statistics.median(cpu),
+                                                       statistics.median(wall)))
+    return figures
+
+
+def correction_costs(counts=(5, 20, 50), corrections=2000):
+    """Microseconds of a correction's model part: K instants re-stepped from a checkpoint.
+
+    The node's case (issue 15): 1 kHz, constant Mach 0.5, rates at every instant (cubic
+    hold). Returns {K: {way: (CPU mean, wall mean)}}, ways: restore the state then K calls
+    of ``lags.advance``, the same with ``Model.step`` (loads too), one ``lags.advance_run``.
+    """
+    params, dt = AirfoilParams(), 1e-3
+    figures = {}
+    for count in counts:
+        t = np.arange(count + 1) * dt
+        alpha = (0.05 * np.sin(30 * t)).tolist()
+        q = (0.01 * np.cos(30 * t)).tolist()
+        rates = [(1.5 * math.cos(30 * x), -0.3 * math.sin(30 * x)) for x in t]
+        model = Model(params, dt)
+        model.step(alpha[0], q[0], 0.5)
+        checkpoint = model.state
+        arrays = (np.array(alpha[1:]), np.array(q[1:]), np.full(count, 0.5), 1,
+                  np.array(rates))
+
+        def stepwise(call):
+            model.state = checkpoint
+            for k in range(1, count + 1):
+                call(alpha[k], q[k], 0.5, 1, rates[k - 1], rates[k])
+
+        def run():
+            model.state = checkpoint
+            model.lags.advance_run(*arrays)
+
+        ways = {f'{count} x lags.advance': lambda: stepwise(model.lags.advance),
+                f'{count} x Model.step': lambda: stepwise(model.step),
+                'one lags.advance_run': run}
+        figures[count] = {}
+        for way, function in ways.items():
+            function()
+            cpu, wall = _cpu_and_wall(function, corrections)
+            figures[count][way] = (1e6 * sum(cpu) / corrections,
+                                   1e6 * sum(wall) / corrections)
+    return figures
+
+
+def run_stepper_benchmarks(print_line=print):
+    """Print the steppers' and a correction's costs, CPU and wall (``doc/model.md``)."""
+    print_line('steppers, deep stall M 0.3 at 10 kHz, first-order hold '
+               '(CPU best / CPU median / wall median, 10 x 20000 steps):')
+    for name, (best, median, wall) in stepper_costs().items():
+        print_line(f'  {name:21s} {best:6.2f} / {median:6.2f} / {wall:6.2f} us')
+    print_line('a correction\'s model part at 1 kHz, cubic hold, from a restored state '
+               '(CPU mean / wall mean of 2000):')
+    for count, ways in correction_costs().items():
+        for way, (cpu, wall) in ways.items():
+            print_line(f'  K = {count:2d}: {way:22s} {cpu:7.1f} / {wall:7.1f} us')
+
+
+if __name__ == '__main__':
+    run_stepper_benchmarks()
+    run_stall_benchmarks(repeats=3)
