@@ -276,8 +276,8 @@ def stepper_costs(steps=20_000, repeats=10):
                 call(a, b, 0.3)
 
         cpu, wall = _cpu_and_wall(run, repeats)
-        figures[name] = tuple(1e6 * x / steps for x in (min(cpu), statistics.median(cpu),
-                                                       statistics.median(wall)))
+        per_step = (min(cpu), statistics.median(cpu), statistics.median(wall))
+        figures[name] = tuple(1e6 * x / steps for x in per_step)
     return figures
 
 
@@ -328,7 +328,7 @@ def run_stepper_benchmarks(print_line=print):
                '(CPU best / CPU median / wall median, 10 x 20000 steps):')
     for name, (best, median, wall) in stepper_costs().items():
         print_line(f'  {name:21s} {best:6.2f} / {median:6.2f} / {wall:6.2f} us')
-    print_line('a correction\'s model part at 1 kHz, cubic hold, from a restored state '
+    print_line("a correction's model part at 1 kHz, cubic hold, from a restored state "
                '(CPU mean / wall mean of 2000):')
     for count, ways in correction_costs().items():
         for way, (cpu, wall) in ways.items():
