@@ -57,6 +57,24 @@ def test_calibrate_recovers_known_constants_from_a_wrong_start():
     assert result.cost < 0.1 * costs[0]
 
 
+def test_rms_objective_recovers_the_constants_and_its_cost_is_the_sum_of_rms():
+    # objective 'rms': the fit minimizes sum(w rms) / 2 over frames and coefficients (each
+    # frame pulls alike whatever its error) and still finds the known constants.
+    truth = replace(START, **TRUE)
+    frames = synthetic_frames(truth)
+    result = cal.calibrate(frames, START, free=tuple(TRUE), sampling=FAST, objective='rms')
+    assert result.status > 0
+    for name, value in TRUE.items():
+        assert result.constants[name] == pytest.approx(value, rel=0.05), name
+    weights = cal.DEFAULT_WEIGHTS
+    total = sum(weights[key] * rms for errors in result.after.values()
+                for key, rms in errors.items())
+    assert result.cost == pytest.approx(0.5 * total, rel=1e-9)
+    with pytest.raises(cal.CalibrationError, match=r"objective = 'median': expected one of "
+                                                   r'squares, rms'):
+        cal.calibrate(frames, START, free=('t_p',), sampling=FAST, objective='median')
+
+
 def test_folds_split_by_frame_each_frame_once():
     names = [f'frame_{i}' for i in range(23)]
     folds = cal.split_folds(names, 5, seed=3)
@@ -315,7 +333,8 @@ def test_a_short_rerun_of_the_shipped_calibration_stays_at_the_shipped_constants
     result = cal.calibrate(frames, stall, free=record['free'], bounds=record['bounds'],
                            weights=record['weights'], sampling=cal.Sampling(
                                record['cycles'], record['per_cycle']),
-                           max_evaluations=30, tolerance=record['tolerance'])
+                           max_evaluations=30, tolerance=record['tolerance'],
+                           objective=record.get('objective', 'squares'))
     for name in record['free']:
         low, high = record['bounds'][name]
         assert result.constants[name] == pytest.approx(getattr(stall, name),

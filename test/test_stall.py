@@ -24,13 +24,14 @@ from scipy.integrate import solve_ivp
 CHORD, SOUND = 0.61, 340.0
 NACA = stall_cases.naca0012_table()
 STALL = StallParams(NACA)
-# The refinements (S20)-(S26) switched on, with large delays.
+# The refinements (S20)-(S28) switched on, with large delays.
 REFINEMENTS = ('reattach_delay_deg', 'onset_delay_deg', 'rate_saturation', 'cn1_shift',
                'onset_rate_saturation', 'onset_release', 'chord_offset', 'moment_k1_shift',
-               'moment_k2_shift')
+               'moment_k2_shift', 'onset_deceleration', 'onset_break')
 REFINED = StallParams(NACA, reattach_delay_deg=4.0, onset_delay_deg=3.0, rate_saturation=0.02,
                       cn1_shift=0.05, onset_rate_saturation=0.006, onset_release=0.5,
-                      chord_offset=0.2, moment_k1_shift=0.05, moment_k2_shift=-0.04)
+                      chord_offset=0.2, moment_k1_shift=0.05, moment_k2_shift=-0.04,
+                      onset_deceleration=800.0, onset_break=0.2)
 PARAMS = AirfoilParams(chord=CHORD, speed_of_sound=SOUND)
 
 
@@ -188,11 +189,12 @@ def test_one_stall_onset_per_deep_stall_cycle(phase, onsets):
     assert model.onsets == onsets
 
 
-def test_state_round_trip_continues_identically():
+@pytest.mark.parametrize('stall', (STALL, REFINED), ids=('base', 'rate-delays'))
+def test_state_round_trip_continues_identically(stall):
     t, alpha, q, mach = pitching(12, 10, 0.1, 0.3, cycles=1)
-    first = StallModel(PARAMS, STALL, t[1] - t[0])
+    first = StallModel(PARAMS, stall, t[1] - t[0])
     run_steps(first, alpha[:250], q[:250], mach)
-    second = StallModel(PARAMS, STALL, t[1] - t[0])
+    second = StallModel(PARAMS, stall, t[1] - t[0])
     second.state = first.state
     a = run_steps(first, alpha[250:], q[250:], mach)
     b = run_steps(second, alpha[250:], q[250:], mach)
@@ -317,6 +319,62 @@ def test_onset_delay_has_its_own_saturation_and_is_released_after_the_vortex():
         np.testing.assert_array_equal(a, b)
     changed = simulate_stall(PARAMS, REFINED, t, alpha, q, mach)
     assert np.max(np.abs(changed.cn - simulate_stall(PARAMS, off, t, alpha, q, mach).cn)) > 0.05
+
+
+def test_onset_delay_is_released_by_the_pitch_deceleration():
+    # (S27): the onset delay times max(0, 1 - kappa d), d the reduced pitch deceleration
+    # -sgn(q) dr/dS read from the attached q lag z4. For alpha = mean + A sin(phi), phi = k S:
+    # r = k A cos(phi), so d = k^2 A sin(phi) where |r| decreases (0 < phi < 90 deg), else 0.
+    k, amplitude, mach = 0.1, math.radians(5.0), 0.3
+    t, alpha, q, _ = pitching(12, 5, k, mach, cycles=2, per_cycle=2000)
+    model = StallModel(PARAMS, REFINED, t[1] - t[0])
+    z_q = np.array([(model.step(a, b, mach), model.state.z[3])[1] for a, b in zip(alpha, q)])
+    release = stall_module._onset_release(REFINED, PARAMS, z_q, q, mach)
+    phase = np.mod(2 * k * mach * SOUND / CHORD * t, 2 * math.pi)
+    slowing = np.sin(phase) * np.cos(phase) > 0.0          # |cos(phi)| decreasing
+    expected = 1.0 - REFINED.onset_deceleration * k * k * amplitude * np.where(
+        slowing, np.abs(np.sin(phase)), 0.0)
+    late = t > t[-1] / 2                                   # the lags have forgotten the start
+    # z4 lags q by K_q T_I (about 0.7 semichords here, 1/9 of a cycle's radian): the
+    # first-order reading of dq/dt is off by about that phase (0.034 measured: 0.05 here).
+    assert np.max(np.abs(release - expected)[late]) < 0.05
+    assert release.min() < 0.4 and np.all(release[late & ~slowing] == 1.0)
+    floats = [stall_module._onset_release_float(REFINED, PARAMS, a, b, mach)
+              for a, b in zip(z_q, q)]
+    np.testing.assert_allclose(floats, release, rtol=0, atol=1e-12)
+    # kappa = 0 is off; the release changes the stalled loads
+    t, alpha, q, mach = pitching(12, 10, 0.1, 0.3)
+    off = replace(REFINED, onset_deceleration=0.0)
+    assert stall_module._onset_release(off, PARAMS, z_q, q[:z_q.size], mach) == 1.0
+    changed = simulate_stall(PARAMS, REFINED, t, alpha, q, mach).cn
+    assert np.max(np.abs(changed - simulate_stall(PARAMS, off, t, alpha, q, mach).cn)) > 0.05
+
+
+@pytest.mark.parametrize('alpha_deg', (10.0, 12.5, 14.0, 16.0))
+def test_onset_delay_acts_only_past_the_tables_break(alpha_deg):
+    # (S28): moving away from alpha0, f' = min(f(alpha_f - delay), max(f(alpha_f), 1 - b)):
+    # where the table's f is above 1 - b it is f' unshifted, below it the delayed f capped at
+    # 1 - b; moving toward alpha0 the reattachment delay is unchanged.
+    p = NACA.polars[0]
+    polar = NACA.at_mach(0.3)
+    alpha_f, q = math.radians(alpha_deg), 0.05          # r = 0.025: the delays saturated
+    f_static = float(np.interp(alpha_f, p.alpha, p.f))
+    delayed = float(np.interp(alpha_f - math.radians(REFINED.onset_delay_deg), p.alpha, p.f))
+    without = replace(REFINED, onset_break=0.0)
+    for sign, expected in ((1.0, min(delayed, max(f_static, 1.0 - REFINED.onset_break))),
+                           (-1.0, stall_module._separation_input_float(
+                               without, polar, alpha_f, alpha_f, -q, 0.0)[0])):
+        f_prime = stall_module._separation_input_float(REFINED, polar, alpha_f, alpha_f,
+                                                       sign * q, 0.0)[0]
+        assert f_prime == pytest.approx(expected, abs=1e-12)
+        arrays = stall_module._separation_input(REFINED, NACA, np.array([alpha_f]),
+                                                np.array([alpha_f]), np.array([sign * q]),
+                                                p.alpha0, 0.3, np.array([0.0]))[0]
+        assert arrays[0] == pytest.approx(f_prime, abs=1e-12)
+        if sign > 0.0 and f_static > 1.0 - REFINED.onset_break:
+            assert f_prime == pytest.approx(f_static, abs=1e-12)     # above the break
+        elif sign > 0.0:
+            assert f_prime > f_static + 0.01                          # delayed past it
 
 
 def test_vortex_lift_follows_the_increments_of_the_lost_lift_after_onset():

@@ -46,7 +46,7 @@ import numpy as np
 __all__ = ['Calibration', 'CalibrationError', 'CrossValidation', 'DEFAULT_BOUNDS',
            'DEFAULT_FREE', 'DEFAULT_WEIGHTS', 'Frame', 'Sinusoid', 'calibrate',
            'cross_validate', 'frame_errors', 'frame_curves', 'load_bag', 'load_frame',
-           'load_mcalister', 'load_timeseries', 'reaches_stall']
+           'load_mcalister', 'load_timeseries', 'OBJECTIVES', 'reaches_stall']
 
 # The constants fitted when none are named: the five time-like constants of issue 9.
 DEFAULT_FREE = ('t_p', 't_f', 't_v', 't_vl', 'delta_alpha1_deg')
@@ -59,10 +59,15 @@ DEFAULT_BOUNDS = {'t_p': (0.3, 8.0), 't_f': (0.3, 20.0), 't_v': (0.5, 30.0),
                   'onset_delay_deg': (0.0, 8.0), 'rate_saturation': (0.002, 0.1),
                   'cn1_shift': (-0.4, 0.6), 'onset_rate_saturation': (0.001, 0.1),
                   'onset_release': (0.0, 1.0), 'chord_offset': (0.01, 1.0),
-                  'moment_k1_shift': (-0.3, 0.3), 'moment_k2_shift': (-0.3, 0.3)}
+                  'moment_k1_shift': (-0.3, 0.3), 'moment_k2_shift': (-0.3, 0.3),
+                  'onset_deceleration': (0.0, 10000.0), 'onset_break': (0.0, 1.0)}
 # Residual weights per coefficient: C_M errors are about a third of C_L's (the targets
 # 0.06 and 0.02), so weight 3 makes them count alike; C_D is not fitted by default.
 DEFAULT_WEIGHTS = {'lift': 1.0, 'cm': 3.0, 'cd': 0.0}
+# What the fit minimizes over frames and coefficients (w: the weight, rms: a frame's rms
+# error of one coefficient): 'squares' the sum of (w rms)^2 / 2, 'rms' the sum of w rms / 2
+# (every frame pulls with the same strength whatever its error, as a median counts it).
+OBJECTIVES = ('squares', 'rms')
 # A frame "reaches stall" when its angle exceeds this [deg]: the shipped NACA 0012
 # table's C_L peaks at 13.25 deg. 54 of the 57 frames at M 0.25-0.31 do.
 STALL_ANGLE_DEG = 13.0
@@ -440,8 +445,12 @@ def frame_errors(frame, stall=None, sampling=Sampling()):
             for key, (_, y) in frame.series.items()}
 
 
-def _frame_residuals(frame, stall, weights, sampling):
+def _frame_residuals(frame, stall, weights, sampling, objective='squares'):
     curves = frame_curves(frame, stall, sampling)
+    if objective == 'rms':
+        # one residual sqrt(w rms) per coefficient: their squares sum to sum(w rms)
+        return np.array([math.sqrt(weights[key] * math.sqrt(np.mean((curves[key] - y) ** 2)))
+                         for key, (_, y) in frame.series.items() if weights.get(key, 0.0)])
     parts = [weights[key] * (curves[key] - y) / math.sqrt(y.size)
              for key, (_, y) in frame.series.items() if weights.get(key, 0.0)]
     return np.concatenate(parts) if parts else np.zeros(0)
@@ -552,7 +561,8 @@ def _check_weights(weights):
 
 
 def calibrate(frames, stall, free=DEFAULT_FREE, bounds=None, weights=None,
-              sampling=Sampling(), max_evaluations=200, tolerance=1e-4, progress=None):
+              sampling=Sampling(), max_evaluations=200, tolerance=1e-4, progress=None,
+              objective='squares'):
     """Fit the named constants of ``stall`` (StallParams) to the frames.
 
     Parameters
@@ -576,6 +586,10 @@ def calibrate(frames, stall, free=DEFAULT_FREE, bounds=None, weights=None,
         scaled constants).
     progress : callable, optional
         Called with (evaluation, cost, elapsed [s]) at every trial point.
+    objective : {'squares', 'rms'}
+        What is minimized (``OBJECTIVES``): the sum of the frames' squared weighted rms
+        errors (the residuals model - data at every data point), or the sum of their
+        weighted rms errors (one residual per frame and coefficient).
 
     Returns
     -------
@@ -585,6 +599,9 @@ def calibrate(frames, stall, free=DEFAULT_FREE, bounds=None, weights=None,
     frames = _check_frames(frames, stall.table)
     free, chosen = check_free(free, bounds, stall)
     weights = _check_weights(weights)
+    if objective not in OBJECTIVES:
+        raise CalibrationError(f'objective = {objective!r}: expected one of '
+                               f'{", ".join(OBJECTIVES)}')
     if not (isinstance(max_evaluations, int) and max_evaluations >= 1):
         raise CalibrationError(f'max_evaluations = {max_evaluations!r} must be an int >= 1')
     low = np.array([chosen[n][0] for n in free])
@@ -596,7 +613,8 @@ def calibrate(frames, stall, free=DEFAULT_FREE, bounds=None, weights=None,
 
     def residuals(x):
         model = with_values(x)
-        return np.concatenate([_frame_residuals(f, model, weights, sampling) for f in frames])
+        return np.concatenate([_frame_residuals(f, model, weights, sampling, objective)
+                               for f in frames])
 
     history, started = [], time.monotonic()
     counts = {'jacobians': 0}

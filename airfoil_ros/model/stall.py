@@ -52,9 +52,12 @@ the same instant only, so the chain and its exact steps are unchanged. Measured 
 shipped (``doc/dynamic_stall.md``): (S22) a static shift of C_N1, (S23) the onset delay's
 own saturation rate, (S24) the onset delay released once the vortex has left (tau_v
 depends on C_N' only, so f' still precedes f'' in the chain), (S25) the chord force
-from the table's chord force at alpha_f ([OF]'s f_c, an output equation only). Shipped
-since it lowered the held-out errors: (S26) the moment constants K1, K2 shifted in the
-unsteady moment only (an output equation; held angles still return the table).
+from the table's chord force at alpha_f ([OF]'s f_c, an output equation only), (S27) the
+onset delay released by the pitch deceleration (read from the attached q lag z4, a state,
+so f' still depends on the same instant only), (S28) the onset delay limited to the
+table's break (f below 1 - b). Shipped since it lowered the held-out errors: (S26) the
+moment constants K1, K2 shifted in the unsteady moment only (an output equation; held
+angles still return the table).
 """
 
 from dataclasses import dataclass, fields
@@ -81,9 +84,10 @@ __all__ = ['CONSTANT_NAMES', 'STALL_FIELDS', 'STALL_STATE_NAMES', 'StallModel', 
 CONSTANT_NAMES = ('t_p', 't_f', 't_v', 't_vl', 'x_cp_vortex', 'delta_alpha1_deg',
                   'reattach_delay_deg', 'onset_delay_deg', 'rate_saturation', 'cn1_shift',
                   'onset_rate_saturation', 'onset_release', 'chord_offset',
-                  'moment_k1_shift', 'moment_k2_shift')
+                  'moment_k1_shift', 'moment_k2_shift', 'onset_deceleration', 'onset_break')
 NONNEGATIVE_CONSTANTS = ('delta_alpha1_deg', 'reattach_delay_deg', 'onset_delay_deg',
-                         'onset_rate_saturation', 'onset_release', 'chord_offset')
+                         'onset_rate_saturation', 'onset_release', 'chord_offset',
+                         'onset_deceleration', 'onset_break')
 SIGNED_CONSTANTS = ('cn1_shift', 'moment_k1_shift', 'moment_k2_shift')
 STALL_STATE_NAMES = ('cn_prime', 'f_lagged', 'cn_vortex', 'tau_v', 'f_moment')
 # The stall states a node publishes beside the loads (``StallModel.extra_values``).
@@ -151,6 +155,16 @@ class StallParams:
         ``-C_N^m g(f_m) + C_N^s g(f(alpha_f))``, ``g(f) = dK1 (1 - f) + dK2 sin(pi f^2)``,
         ``C_N^s = C_N' K(f(alpha_f)) + dC_N`` the static normal force at alpha_f, so held
         angles still return the table (the static part of the moment stays the table's).
+    onset_deceleration : float
+        kappa >= 0 [semichords] (S27, a refinement; 0: off): the onset delay of (S20) and
+        the onset margin of (S21) are multiplied by ``max(0, 1 - kappa d)``, d >= 0 the
+        reduced pitch deceleration ``-sgn(q) dr/dS`` as the attached model's q lag sees it,
+        ``dr/dS = (q - z4) / (2 w K_q T_I)`` (``_onset_release``).
+    onset_break : float
+        b in [0, 1] (S28, a refinement; 0: off): the onset delay of (S20) acts only below
+        the table's f = 1 - b, ``f' = min(f(alpha_f - delay), max(f(alpha_f), 1 - b))``:
+        the gradual trailing-edge separation above it stays the table's, the break is
+        delayed.
     The factors on T_f and T_v (S18) are OpenFAST's (``T_F_FACTORS``, ``T_V_FACTORS``).
     """
 
@@ -170,6 +184,8 @@ class StallParams:
     chord_offset: float = 0.0
     moment_k1_shift: float = 0.0
     moment_k2_shift: float = 0.0
+    onset_deceleration: float = 0.0
+    onset_break: float = 0.0
 
     def __post_init__(self):
         if not isinstance(self.table, AirfoilTable):
@@ -187,8 +203,9 @@ class StallParams:
             elif not (math.isfinite(value) and value > 0.0):
                 raise ParameterError(f'{name} = {value} must be a finite number > 0')
             object.__setattr__(self, name, float(value))
-        if self.onset_release > 1.0:
-            raise ParameterError(f'onset_release = {self.onset_release} must lie in [0, 1]')
+        for name in ('onset_release', 'onset_break'):
+            if getattr(self, name) > 1.0:
+                raise ParameterError(f'{name} = {getattr(self, name)} must lie in [0, 1]')
         # Derived values, computed once (the stepper reads them every step).
         delays = (None if self.reattach_delay_deg == 0.0 and self.onset_delay_deg == 0.0
                   else (math.radians(self.reattach_delay_deg),
@@ -290,10 +307,10 @@ def _stalled(cn_prime, polar, margin=0.0):
     return cn_prime > polar.cn1 + margin or cn_prime < polar.cn2 - margin
 
 
-def _onset_margin(stall, cn_alpha, alpha0, alpha, q):
+def _onset_margin(stall, cn_alpha, alpha0, alpha, q, release=1.0):
     """(S21), (S22): the onset margin, cn1_shift plus C_N_alpha times the onset delay.
 
-    The delay counts while moving away from alpha0 only.
+    The delay counts while moving away from alpha0 only, times ``release`` (S27).
 
     Arrays alpha, q (``cn_alpha``, ``alpha0`` arrays or floats); floats: the stepper's
     ``_onset_margin_float``.
@@ -301,17 +318,53 @@ def _onset_margin(stall, cn_alpha, alpha0, alpha, q):
     delays = stall.rate_delays
     if delays is None or delays[1] == 0.0:
         return stall.cn1_shift                                                 # (S22)
-    amount = cn_alpha * delays[1] * np.minimum(abs(q) * (0.5 / stall.onset_saturation), 1.0)
+    amount = cn_alpha * delays[1] * np.minimum(abs(q) * (0.5 / stall.onset_saturation),
+                                               1.0) * release                   # (S27)
     return stall.cn1_shift + np.where(q * (alpha - alpha0) > 0.0, amount, 0.0)
 
 
-def _onset_margin_float(stall, polar, alpha, q):
+def _onset_margin_float(stall, polar, alpha, q, release=1.0):
     """(S21) ``_onset_margin`` for floats (the stepper)."""
     delays = stall.rate_delays
     if delays is None or delays[1] == 0.0 or not q * (alpha - polar.alpha0) > 0.0:
         return stall.cn1_shift                                                 # (S22)
     return stall.cn1_shift + polar.cn_alpha * delays[1] * min(
-        abs(q) * (0.5 / stall.onset_saturation), 1.0)
+        abs(q) * (0.5 / stall.onset_saturation), 1.0) * release              # (S27)
+
+
+def _deceleration_scale(params, mach):
+    """(S27) 1 / (2 w K_q T_I) = ((1 - M) + 2 pi beta M^2 s) / (4 M kr): dr/dS per (q - z4).
+
+    z4 lags q with K_q T_I (``attached.decay_rates``), so ``q - z4`` is K_q T_I dq/dt to
+    first order, and ``dr/dS = (dq/dt) / (2 w)``. Floats or arrays.
+    """
+    p = params
+    m2 = mach * mach
+    s = p.a1 * p.b1 + p.a2 * p.b2
+    return ((1.0 - mach) + 2.0 * math.pi * (1.0 - m2) ** 0.5 * m2 * s) / (4.0 * mach * p.kr)
+
+
+def _onset_release(stall, params, z_q, q, mach):
+    """(S27) the onset delay's factor ``max(0, 1 - kappa d)`` over samples (arrays).
+
+    d = max(-sgn(q) dr/dS, 0) is the reduced pitch deceleration (|r| decreasing), read from
+    the attached model's q lag z4 at the same instant (so a state restores it exactly).
+    """
+    if not stall.onset_deceleration:
+        return 1.0
+    deceleration = np.maximum(np.sign(q) * (z_q - q), 0.0) * _deceleration_scale(params, mach)
+    return np.maximum(1.0 - stall.onset_deceleration * deceleration, 0.0)
+
+
+def _onset_release_float(stall, params, z_q, q, mach):
+    """(S27) ``_onset_release`` for floats (the stepper)."""
+    if not stall.onset_deceleration:
+        return 1.0
+    slowing = (z_q - q) if q > 0.0 else (q - z_q) if q < 0.0 else 0.0
+    if slowing <= 0.0:
+        return 1.0
+    return max(1.0 - stall.onset_deceleration * slowing * _deceleration_scale(params, mach),
+               0.0)
 
 
 def _circulatory(params, z, polar):
@@ -373,7 +426,7 @@ def _moment_drive(stall, alpha, q, alpha0, f_lagged, f_static, table, mach):
     return drive
 
 
-def _separation_input_float(stall, polar, alpha_f, alpha, q, tau_v):
+def _separation_input_float(stall, polar, alpha_f, alpha, q, tau_v, release=1.0):
     """(S5), (S20): (f', dC_N, dC_M, f) at one instant; ``_separation_input`` for floats."""
     f_static, dcn, dcm = polar.static(alpha_f)
     delays = stall.rate_delays
@@ -383,20 +436,25 @@ def _separation_input_float(stall, polar, alpha_f, alpha, q, tau_v):
     if moving < 0.0:
         amount = delays[0] * min(abs(q) * (0.5 / stall.rate_saturation), 1.0)
     else:
-        amount = -delays[1] * min(abs(q) * (0.5 / stall.onset_saturation), 1.0)   # (S23)
+        amount = -delays[1] * min(abs(q) * (0.5 / stall.onset_saturation), 1.0) \
+            * release                                                          # (S23), (S27)
         if tau_v >= stall.t_vl:
             amount *= 1.0 - stall.onset_release                                # (S24)
     shifted = alpha_f + (amount if alpha - polar.alpha0 >= 0.0 else -amount)
-    return polar.separation(shifted), dcn, dcm, f_static
+    f_prime = polar.separation(shifted)
+    if moving > 0.0 and stall.onset_break:                                     # (S28)
+        f_prime = min(f_prime, max(f_static, 1.0 - stall.onset_break))
+    return f_prime, dcn, dcm, f_static
 
 
-def _separation_input(stall, table, alpha_f, alpha, q, alpha0, mach, tau_v):
+def _separation_input(stall, table, alpha_f, alpha, q, alpha0, mach, tau_v, release=1.0):
     """(S5), (S20): f' = f(alpha_f +- the pitch-rate delay), and (dC_N, dC_M, f) at alpha_f.
 
     Moving toward alpha0 (q (alpha - alpha0) < 0) f' is read at alpha_f moved away from
     alpha0 by the reattachment delay, moving away at alpha_f moved toward alpha0 by the
     onset delay, each times ``min(|r| / r0, 1)`` (S23: the onset's own r0), the onset
-    delay reduced by ``onset_release`` where the vortex has left (tau_v >= T_vl, S24);
+    delay reduced by ``onset_release`` where the vortex has left (tau_v >= T_vl, S24) and
+    multiplied by ``release`` (S27);
     the residuals stay at alpha_f, so held angles (q = 0) still return the table.
     Arrays (``alpha0``, ``mach`` arrays or floats).
     """
@@ -407,14 +465,18 @@ def _separation_input(stall, table, alpha_f, alpha, q, alpha0, mach, tau_v):
     offset = alpha - alpha0
     moving = q * offset
     rate = np.abs(q) * 0.5
-    onset = delays[1] * np.minimum(rate / stall.onset_saturation, 1.0)            # (S23)
+    onset = delays[1] * np.minimum(rate / stall.onset_saturation, 1.0) * release  # (S23), (S27)
     if stall.onset_release:
         onset = np.where(tau_v >= stall.t_vl, (1.0 - stall.onset_release) * onset,
                          onset)                                                # (S24)
     amount = np.where(moving < 0.0, delays[0] * np.minimum(rate / stall.rate_saturation, 1.0),
                       np.where(moving > 0.0, -onset, 0.0))
     shifted = alpha_f + np.where(offset >= 0.0, amount, -amount)
-    return table.static(shifted, mach, ('f',))[0], dcn, dcm, f_static
+    f_prime = table.static(shifted, mach, ('f',))[0]
+    if stall.onset_break:                                                      # (S28)
+        f_prime = np.where(moving > 0.0, np.minimum(
+            f_prime, np.maximum(f_static, 1.0 - stall.onset_break)), f_prime)
+    return f_prime, dcn, dcm, f_static
 
 
 def _time_factors(kafactor, separating, stalled, f_lagged, tau_v, t_vl, ops):
@@ -586,7 +648,8 @@ class StallModel:
         polar = self.stall.table.at_mach(restored.mach)
         self._lags = lags
         self._stalled = _stalled(lags[0], polar, _onset_margin_float(
-            self.stall, polar, restored.alpha, restored.q))
+            self.stall, polar, restored.alpha, restored.q, _onset_release_float(
+                self.stall, self.params, restored.z[3], restored.q, restored.mach)))
         self._drives = self._drives_at(restored.z, restored.alpha, restored.q, restored.mach,
                                        polar, lags)[0]
 
@@ -603,7 +666,8 @@ class StallModel:
         cn_prime, f_lagged = lags[:2]
         alpha_f = cn_prime / polar.cn_alpha + polar.alpha0
         f_static, dcn, dcm, f_alpha_f = _separation_input_float(
-            self.stall, polar, alpha_f, alpha, q, lags[3])
+            self.stall, polar, alpha_f, alpha, q, lags[3],
+            _onset_release_float(self.stall, self.params, z[3], q, mach))      # (S27)
         root = math.sqrt(f_lagged)
         c_v = cn_c * (1.0 - (1.0 + root) * (1.0 + root) * 0.25)
         f_drive = self._moment_drive(alpha, q, polar, f_lagged, f_static)
@@ -658,7 +722,8 @@ class StallModel:
         cn_i, cm_i = noncirculatory(p, z, alpha, q, 1.0 / mach, cn_alpha)
         attached = (alpha_e, cn_c, cn_i, cm_i)
         cn_p = cn_c + cn_i                                                     # (S3)
-        margin = _onset_margin_float(self.stall, polar, alpha, q)              # (S21)
+        release = _onset_release_float(self.stall, p, z[3], q, mach)           # (S27)
+        margin = _onset_margin_float(self.stall, polar, alpha, q, release)     # (S21)
         if previous is None:
             lags = _initial_stall_lags(self.initial, cn_p, polar, self.stall.t_vl, margin)
             drives, statics = self._drives_at(z, alpha, q, mach, polar, lags)
@@ -686,7 +751,7 @@ class StallModel:
             tau_v = tau_v0 + w_mid * h if stalled else 0.0
             alpha_f = cn_prime / cn_alpha + alpha0                             # (S5)
             f_static, dcn, dcm, f_alpha_f = _separation_input_float(
-                st, polar, alpha_f, alpha, q, tau_v)                           # (S20)
+                st, polar, alpha_f, alpha, q, tau_v, release)                  # (S20)
             f_lagged = e_f * f_lagged0 + p_f * f_static0 + q_f * f_static     # (S6)
             root = math.sqrt(f_lagged)
             c_v = cn_c * (1.0 - (1.0 + root) * (1.0 + root) * 0.25)           # (S9)
@@ -870,14 +935,17 @@ def simulate_stall(params, stall, t, alpha, q, mach, initial='steady', states=Fa
         attached = _attached_terms(params, z, a, qs, inv_m, s)
         cn_c = attached[1]
         cn_p = cn_c + attached[2]
+        release = _onset_release(stall, params, z[3], qs, m)                    # (S27)
         if carry is None:
             polar = table.at_mach(float(mach_samples[0]))
-            margin0 = _onset_margin_float(stall, polar, float(a[0]), float(qs[0]))
+            release0 = _onset_release_float(stall, params, float(z[3][0]), float(qs[0]),
+                                            float(mach_samples[0]))
+            margin0 = _onset_margin_float(stall, polar, float(a[0]), float(qs[0]), release0)
             lags0 = _initial_stall_lags(initial, float(cn_p[0]), polar, stall.t_vl, margin0)
             cn_prime, f_lagged, cn_vortex, tau_v, _ = (np.array([x]) for x in lags0)
             alpha_f = cn_prime / s.cn_alpha + s.alpha0
             f_static, dcn, dcm, f_alpha_f = _separation_input(stall, table, alpha_f, a, qs,
-                                                              s.alpha0, m, tau_v)
+                                                              s.alpha0, m, tau_v, release)
             stalled = np.array([_stalled(lags0[0], polar, margin0)])
             c_v = _vortex_feed(cn_c, f_lagged)
             f_drive = _moment_drive(stall, a, qs, s.alpha0, f_lagged, f_static, table, m)
@@ -894,12 +962,12 @@ def simulate_stall(params, stall, t, alpha, q, mach, initial='steady', states=Fa
                 weights_p = hold_weights_array(-w_mid / stall.t_p, h)
             cn_prime = _lag(weights_p, np.concatenate([[drives0[0]], cn_p]), lags0[0],
                             constant)                                          # (S4)
-            margin = _onset_margin(stall, s.cn_alpha, s.alpha0, a, qs)            # (S21)
+            margin = _onset_margin(stall, s.cn_alpha, s.alpha0, a, qs, release)   # (S21)
             stalled = (cn_prime > s.cn1 + margin) | (cn_prime < s.cn2 - margin)
             tau_v = _vortex_time(stalled, w_mid * h, lags0[3])                 # (S11)
             alpha_f = cn_prime / s.cn_alpha + s.alpha0                         # (S5)
             f_static, dcn, dcm, f_alpha_f = _separation_input(
-                stall, table, alpha_f, a, qs, s.alpha0, m, tau_v)              # (S20)
+                stall, table, alpha_f, a, qs, s.alpha0, m, tau_v, release)     # (S20)
             # (S18) time-constant factors from the state at each step's start
             alpha0_prev = s.alpha0 if np.ndim(s.alpha0) == 0 else np.concatenate(
                 [[s.alpha0[0]], s.alpha0[:-1]])

@@ -29,6 +29,9 @@ def add_parser(commands):
                      help='bounds of a free constant (default: calibration.DEFAULT_BOUNDS)')
     sub.add_argument('--weights', nargs='+', default=None, metavar='COEF=WEIGHT',
                      help='residual weights of lift, cm, cd (default lift=1 cm=3 cd=0)')
+    sub.add_argument('--objective', choices=('squares', 'rms'), default='squares',
+                     help="what the fit minimizes: the sum of the frames' squared rms errors "
+                     '(default) or of their rms errors (calibration.OBJECTIVES)')
     sub.add_argument('--folds', type=int, default=5, help='k of the cross-validation by '
                      'frame (0: none)')
     sub.add_argument('--seed', type=int, default=0, help='seed of the fold split')

@@ -77,6 +77,8 @@ def command_line(args):
         words += ['--bounds', item]
     if args.weights:
         words += ['--weights', *args.weights]
+    if args.objective != 'squares':
+        words += ['--objective', args.objective]
     words += ['--folds', str(args.folds), '--seed', str(args.seed)]
     if args.mach_window:
         words += ['--mach-window', *(f'{v:g}' for v in args.mach_window)]
@@ -143,7 +145,8 @@ def table_file_text(args, table_text, stall, free, frames, rows, summary, sampli
         'start': {name: getattr(stall['start'], name) for name in CONSTANT_NAMES},
         'bounds': {name: list(stall['bounds'][name]) for name in free},
         'weights': weights, 'cycles': sampling.cycles, 'per_cycle': sampling.per_cycle,
-        'tolerance': args.tolerance, 'folds': args.folds, 'seed': args.seed,
+        'tolerance': args.tolerance, 'objective': args.objective, 'folds': args.folds,
+        'seed': args.seed,
         'cost': stall['cost'],
         'frames': {name: {key: [float(v) for v in values] for key, values in row.items()}
                    for name, row in rows.items()},
@@ -261,7 +264,7 @@ def calibrate(args):
     sampling = cal.Sampling(args.cycles, args.samples_per_cycle)
     options = {'free': tuple(args.free), 'bounds': bounds or None, 'weights': weights,
                'sampling': sampling, 'max_evaluations': args.max_evaluations,
-               'tolerance': args.tolerance}
+               'tolerance': args.tolerance, 'objective': args.objective}
     cal.check_free(args.free, bounds, start)
     print(f'{len(frames)} frames; fitting {", ".join(args.free)} from '
           + ', '.join(f'{n} {getattr(start, n):g}' for n in args.free))
