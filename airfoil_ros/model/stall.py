@@ -722,7 +722,8 @@ class StallModel:
         cn_i, cm_i = noncirculatory(p, z, alpha, q, 1.0 / mach, cn_alpha)
         attached = (alpha_e, cn_c, cn_i, cm_i)
         cn_p = cn_c + cn_i                                                     # (S3)
-        release = _onset_release_float(self.stall, p, z[3], q, mach)           # (S27)
+        release = (_onset_release_float(self.stall, p, z[3], q, mach)          # (S27)
+                   if self.stall.onset_deceleration else 1.0)
         margin = _onset_margin_float(self.stall, polar, alpha, q, release)     # (S21)
         if previous is None:
             lags = _initial_stall_lags(self.initial, cn_p, polar, self.stall.t_vl, margin)
