@@ -61,7 +61,7 @@ angles still return the table).
 """
 
 from dataclasses import dataclass, fields
-from functools import lru_cache
+from functools import lru_cache, partial
 import math
 from types import SimpleNamespace
 from typing import NamedTuple, Tuple
@@ -528,6 +528,10 @@ def _time_factors_float(kafactor, separating, stalled, f_lagged, tau_v, t_vl):
     return factor_f, factor_v
 
 
+# Airloads without NamedTuple's Python-level __new__ (the stepper builds one every step).
+_new_loads = partial(tuple.__new__, Airloads)
+
+
 def _loads(stall, s, alpha, attached, lags, statics, ops):
     """Output equations (S7)-(S17); floats (stepper) or arrays (simulate_stall).
 
@@ -561,7 +565,7 @@ def _loads(stall, s, alpha, attached, lags, statics, ops):
         cn_s = lags[0] * (1.0 + root_s) * (1.0 + root_s) * 0.25 + dcn
         cm = cm - cn_m * (dk1 * (1.0 - f_moment) + dk2 * sin(math.pi * f_moment * f_moment)) \
             + cn_s * (dk1 * (1.0 - f_alpha_f) + dk2 * sin(math.pi * f_alpha_f * f_alpha_f))
-    return Airloads(cn, cm, cc, cn * sin(alpha) - cc * cos(alpha) + s.cd0)   # (S17)
+    return _new_loads((cn, cm, cc, cn * sin(alpha) - cc * cos(alpha) + s.cd0))   # (S17)
 
 
 def _attached_terms(params, z, alpha, q, inv_m, s):
@@ -806,33 +810,39 @@ def _separation_lag(stall, w_mid, h, f_static, f_static0, f_lagged0, kafactor, s
     step's start, i.e. on f'' itself: the factors are iterated to a fixed point. The
     recurrence is causal, so each pass fixes at least the first step that changed;
     it converges in a few passes (one per switch that moves), exactly to the stepper's
-    sequence; each pass recomputes the lag only from the first step whose factor
-    changed, and the weights only where a factor changed.
+    sequence; each pass recomputes the lag and the factors only from the first step
+    whose factor changed, and the weights only where a factor changed.
     """
     f_static_prev = np.concatenate([[f_static0], f_static[:-1]])
     drive = np.concatenate([[f_static0], f_static])
     f_lagged = np.full(f_static.shape, f_lagged0)
     rates = -w_mid / stall.t_f
-    previous, start = None, 0
+    f_lagged_prev = np.concatenate([[f_lagged0], f_lagged[:-1]])
+    separating = f_static_prev < f_lagged_prev
+    factor_f, factor_v = _time_factors(kafactor, separating, stalled_prev, f_lagged_prev,
+                                       tau_prev, stall.t_vl, _ARRAY_OPS)
+    weights = hold_weights_array(rates / factor_f, h)
+    start = 0
     for _ in range(f_static.size + 1):
-        f_lagged_prev = np.concatenate([[f_lagged0], f_lagged[:-1]])
-        separating = f_static_prev < f_lagged_prev
-        factors = _time_factors(kafactor, separating, stalled_prev, f_lagged_prev, tau_prev,
-                                stall.t_vl, _ARRAY_OPS)
-        if previous is None:
-            weights = hold_weights_array(rates / factors[0], h)
-        else:
-            changed = np.nonzero(factors[0] != previous)[0]
-            if not changed.size:
-                break
-            start = int(changed[0])    # the samples before it are final
-            for column, value in zip(weights, hold_weights_array(
-                    rates[changed] / factors[0][changed], h[changed])):
-                column[changed] = value
+        f_lagged[start:] = _lag(tuple(column[start:] for column in weights), drive[start:],
+                                f_lagged0 if start == 0 else f_lagged[start - 1], False)
+        # the factors up to `start` are final (their f'' before it is): only the tail moves
+        prev_tail = (f_lagged[start - 1:-1] if start
+                     else np.concatenate([[f_lagged0], f_lagged[:-1]]))
         tail = slice(start, None)
-        f_lagged[tail] = _lag(tuple(column[tail] for column in weights), drive[start:],
-                              f_lagged0 if start == 0 else f_lagged[start - 1], False)
-        previous = factors[0]
+        separating[tail] = f_static_prev[tail] < prev_tail
+        new_f, factor_v[tail] = _time_factors(kafactor[tail], separating[tail],
+                                              stalled_prev[tail], prev_tail, tau_prev[tail],
+                                              stall.t_vl, _ARRAY_OPS)
+        changed = np.nonzero(new_f != factor_f[tail])[0] + start
+        if not changed.size:
+            break
+        factor_f[tail] = new_f
+        start = int(changed[0])
+        for column, value in zip(weights, hold_weights_array(
+                rates[changed] / factor_f[changed], h[changed])):
+            column[changed] = value
+    factors = (factor_f, factor_v)
     # (S19) f_m's weights: those of f'' while it separates, T_f / 5 elsewhere [LC]
     moment = tuple(column.copy() for column in weights)
     other = np.nonzero(_moment_factor(separating, factors[0]) != factors[0])[0]
