@@ -19,6 +19,10 @@ from airfoil_ros.tools.bench.machine import bare_loop
 from airfoil_ros.tools.bench.node import run_node
 
 SECTION_COUNTS = (1, 10, 50, 200, 1000)
+# Seconds before the measured window: the node's MCAP writer process is started by then
+# (with 2 s on the loaded 2-core machine its start-up processes were sometimes still
+# among the node's children when their CPU was read, and the run failed).
+WARMUP_S = 5.0
 # The motion: motion_node's joint_states (pitch 'pitch' about c/4, Mach on 'mach').
 MOTION_ARGS = ['-p', 'output:=joint_states']
 
@@ -50,7 +54,7 @@ def run_wing_case(count, rate_hz, duration_s, extra_args=()):
             stream.write(wing_parameters(count))
         values = run_node(rate_hz, duration_s,
                           ['--params-file', parameters, '-p', f'mcap_path:={folder}/run.mcap',
-                           *extra_args], motion_args=MOTION_ARGS)
+                           *extra_args], motion_args=MOTION_ARGS, warmup_s=WARMUP_S)
     return values, floor
 
 
