@@ -86,3 +86,19 @@ def test_underruns_outside_stalls_count_late_samples_no_floor_stall_explains():
     assert underruns_outside_stalls(instants, stamps, receives, 2 * ms, stalls) == 4
     assert underruns_outside_stalls(instants, stamps, receives, 2 * ms,
                                     np.zeros((0, 2), dtype=np.int64)) == 11
+
+
+def test_late_instants_tell_waited_from_missed_ticks():
+    from airfoil_ros.tools.bench.fidelity import late_instants
+    ms = 1_000_000
+    delay = 2 * ms
+    ticks = START_NS + ms * np.arange(10, 60, dtype=np.int64)
+    log_ns, stamp_ns = ticks.copy(), ticks - delay          # on time: each at its own tick
+    # The thread missed the ticks at 20 .. 22 ms: the tick at 23 ms steps their instants.
+    log_ns[10:13] = ticks[13]
+    # Instants 40 .. 41 ms waited for their samples: stepped at 45 ms, after 42 .. 44 ran.
+    log_ns[30:32] = ticks[35]
+    keep = np.ones(ticks.size, dtype=bool)
+    assert late_instants(log_ns, stamp_ns, keep, delay) == '2/3'
+    keep[:20] = False
+    assert late_instants(log_ns, stamp_ns, keep, delay) == '2/0'

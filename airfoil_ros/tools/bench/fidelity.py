@@ -39,7 +39,8 @@ FIDELITY_HEADER = (
     f"  {'case':27s} {'node':>5s} {'motion':>6s} | {'C_N rms':>15s} {'C_N max':>15s} | "
     f"{'C_M rms':>15s} {'C_M max':>15s} | {'underruns':>9s} {'outside':>7s} {'stalls':>6s} "
     f"{'lost':>4s} "
-    f"{'late':>5s} {'wait ms':>7s} {'age ms':>6s} {'missed':>6s} {'gap ms':>6s} | "
+    f"{'late w/m':>8s} {'wait ms':>7s} {'age ms':>6s} {'missed':>6s} {'floor':>5s} "
+    f"{'gap ms':>6s} | "
     f"{'extrap':>6s} {'beyond':>6s} {'corr':>5s} {'p99.9 ms':>8s} {'> delay':>7s} | "
     f"{'outside stalls: C_N rms, max, C_M rms, max':>44s}\n"
     '  (errors as % of amplitude against the converged solution of the commanded motion '
@@ -49,9 +50,12 @@ FIDELITY_HEADER = (
     "stall longer than the delay of a bare 1 kHz loop run beside (the machine's floor) "
     "within the delay of the instant; stalls: the floor's stalls longer than the delay (1 "
     'ms with no delay); lost: samples sent but not received (gaps in the received stamps); '
-    'late: instants published later than input_delay after their stamp (from the log: '
-    'tick time - stamp); wait: with underrun_policy wait, the longest wait; '
-    'missed: ticks the node missed; gap: the longest time between two received '
+    'late w/m: instants published later than input_delay after their stamp (from the log: '
+    'tick time - stamp), w: stepped after a tick that ran without them (waiting for their '
+    'samples), m: their own tick was missed (the tick thread woke periods late: stepped at '
+    'the next tick, on time for their inputs); wait: with underrun_policy wait, the longest '
+    'wait; missed: ticks the node missed; floor: ticks a bare loop at the node rate missed '
+    'in the same span (the machine alone); gap: the longest time between two received '
     'input samples, a stall of the sender, the transport or the VM; outside stalls: live '
     'errors without the loads near samples that arrived later than the delay after their '
     'stamp (topics: input gaps longer than two sample periods), up to 0.1 s after their '
@@ -74,7 +78,7 @@ def fidelity_case(mode, node_rate, motion_rate, duration_s, extra_args=()):
     delay_ns = _delay_ns([*node_args, *extra_args])       # --set input_delay:= wins
     # The machine's floor in the same run: a bare 1 kHz loop, its stalls longer than
     # the delay (1 ms with no delay), from before the warm-up to after the case.
-    floor = start_bare_loop(1000.0, warmup_s + duration_s + 8.0, max(delay_ns, 1_000_000))
+    floor = start_bare_loop(node_rate, warmup_s + duration_s + 8.0, max(delay_ns, 1_000_000))
     # The node's own log holds every tick (a listener may drop messages under load).
     with tempfile.TemporaryDirectory() as folder:
         log = os.path.join(folder, 'fidelity.mcap')
@@ -92,7 +96,8 @@ def fidelity_case(mode, node_rate, motion_rate, duration_s, extra_args=()):
                        'joint_states': '/joint_states'}[output]
         columns = read_columns(log, ['/airloads', input_topic])
         loads = columns['/airloads']
-    stalls = np.array(finish_bare_loop(floor)['stalls'], dtype=np.int64).reshape(-1, 2)
+    floor = finish_bare_loop(floor)
+    stalls = np.array(floor['stalls'], dtype=np.int64).reshape(-1, 2)
     # From 0.5 s past the motion's start to the moment the processes are told to stop.
     # and 0.5 s past the node's first load (its own start-up transient, when
     # discovery took longer than the warm-up).
@@ -144,13 +149,33 @@ def fidelity_case(mode, node_rate, motion_rate, duration_s, extra_args=()):
                          dict.fromkeys(fidelity.LOADS, (math.nan, math.nan)))
     # Missed ticks of the compared span, from the gaps between the logged ticks.
     # (wait: several steps of one tick share its log time).
-    published_late = loads.log_ns[keep] - loads.stamp_ns[keep] > delay_ns
-    values['published_late'] = int(np.count_nonzero(published_late)) if (
+    values['published_late'] = late_instants(loads.log_ns, loads.stamp_ns, keep, delay_ns) if (
         inputs.stamp_ns is not None) else 'n/a'
     ticks = np.unique(loads.log_ns[keep])
     values['missed_compared'] = int(np.sum(np.diff(ticks) // round(1e9 / node_rate) - 1))
+    misses = np.array(floor['misses'], dtype=np.int64).reshape(-1, 2)
+    values['floor_missed'] = int(misses[(misses[:, 0] > ticks[0]) & (misses[:, 0] <= ticks[-1]),
+                                        1].sum())
     return (fidelity.errors_percent(live, reference), fidelity.errors_percent(
         offline, reference), values)
+
+
+def late_instants(log_ns, stamp_ns, keep, delay_ns):
+    """Return 'w/m': the kept loads logged later than ``delay_ns`` after their stamp.
+
+    ``w``: a logged tick came between their own tick (stamp + delay) and theirs
+    (they waited for their samples); ``m``: none did (their own tick was missed:
+    the thread woke periods late and stepped them at its next tick). A tick is
+    logged (at its time on the tick grid) when it steps: every tick with
+    ``extrapolate`` and ``hold``; with ``wait`` a tick that stepped nothing leaves
+    no record, so its waiting instants count in ``m`` (the node's own count of
+    waited instants is the ``wait`` policy's diagnostics).
+    """
+    ticks = np.unique(log_ns)
+    late = keep & (log_ns - stamp_ns > delay_ns)
+    previous = ticks[np.searchsorted(ticks, log_ns[late]) - 1]
+    waited = int(np.count_nonzero(previous >= stamp_ns[late] + delay_ns))
+    return f'{waited}/{int(np.count_nonzero(late)) - waited}'
 
 
 def underruns_outside_stalls(instants, sample_stamps, receives, delay_ns, stalls):
@@ -275,7 +300,8 @@ def run_fidelity_benchmarks(node_rates, motion_rates, duration_s, modes=None,
                 print_line(f'  {mode:27s} {node_rate:5.0f} {motion_rate:6.0f} | {cells} | '
                            f"{underruns:>9s} {outside:>7s} {values['floor_stalls']:6d} "
                            f"{str(values.get('samples_lost', 'n/a')):>4s} "
-                           f"{late:>5s} {wait:>7s} {age:>6s} {values['missed_compared']:6d} "
+                           f"{late:>8s} {wait:>7s} {age:>6s} {values['missed_compared']:6d} "
+                           f"{values['floor_missed']:5d} "
                            f"{values['input_gap_max_ms']:6.1f} | {extrapolation} | " + ' '.join(
                                f"{values['outside'][name][i]:6.3f}" for name in ('cn', 'cm')
                                for i in (0, 1)) + f" ({100 * values['outside_share']:.0f} %)")

@@ -23,14 +23,15 @@ def bare_loop_figures(rate_hz, duration_s, wake_early_ns=100_000, stall_ns=None)
     Returns a dict of ticks, missed ticks, miss events and lateness p50/p99/max [us];
     with ``stall_ns``, also ``stalls``: [due, woken] wall-clock times [ns]
     (``time.time_ns``, the clock of ROS time) of every wake-up later than that
-    after the first tick it missed was due.
+    after the first tick it missed was due, and ``misses``: [woken, missed ticks]
+    of every wake-up that missed ticks (to count them over a span of a run).
     """
     set_timer_slack(1)
     wall_offset = time.time_ns() - time.monotonic_ns()
     schedule = TickSchedule(round(1e9 / rate_hz), time.monotonic_ns())
     lateness = Histogram()
     ticks = missed = events = 0
-    stalls = []
+    stalls, misses = [], []
     end = time.monotonic_ns() + int(duration_s * 1e9)
     while time.monotonic_ns() < end:
         schedule.wait(wake_early_ns)
@@ -42,13 +43,14 @@ def bare_loop_figures(rate_hz, duration_s, wake_early_ns=100_000, stall_ns=None)
         if periods > 1:
             missed += periods - 1
             events += 1
+            misses.append([woken + wall_offset, periods - 1])
         if stall_ns is not None and woken - due_ns > stall_ns:     # from the first missed
             stalls.append([due_ns + wall_offset, woken + wall_offset])
     figures = {'ticks': ticks, 'missed': missed, 'events': events,
                'p50': lateness.percentile_us(50), 'p99': lateness.percentile_us(99),
                'max': lateness.max_ns / 1000}
     if stall_ns is not None:
-        figures['stalls'] = stalls
+        figures['stalls'], figures['misses'] = stalls, misses
     return figures
 
 
