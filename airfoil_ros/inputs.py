@@ -31,7 +31,7 @@ and ``q_limit`` (counted): a cubic through valid samples can still overshoot.
 
 from bisect import bisect_left
 from collections import deque
-from dataclasses import asdict, dataclass, fields
+from dataclasses import asdict, dataclass, fields, MISSING
 import math
 
 from airfoil_ros.model.kinematics import joint_inputs
@@ -39,6 +39,8 @@ from airfoil_ros.model.kinematics import joint_inputs
 INPUT_MODES = ('topics', 'stamped', 'joint_states')
 UNDERRUN_POLICIES = ('extrapolate', 'hold', 'wait')
 INTERPOLATIONS = ('hermite', 'linear')
+# Hermite past the newest sample: the cubic, or its Taylor polynomial of order 2 or 1 there.
+EXTRAPOLATIONS = {'hermite': 3, 'quadratic': 2, 'linear': 1}
 STAMPED_NAMES = ('alpha', 'mach', 'q')
 # The ring keeps the samples a tick can still need (delay, wait limit and
 # extrapolation limit plus this margin) and refuses a sample past SAMPLE_CAPACITY
@@ -94,6 +96,10 @@ class InputConfig:
         ``joint_states``: Mach number; 0 takes the newest ``mach`` topic value.
     alpha_limit, q_limit : float
         |alpha| [rad] and |q| [-] a sample may have; stepped inputs are clipped to them.
+    extrapolation : {'hermite', 'quadratic', 'linear'}
+        ``extrapolate`` with Hermite interpolation: past the newest sample the cubic
+        of the last interval continues, or its Taylor polynomial of order 2 or 1 at
+        the newest sample (``hermite_extrapolated``). Logs before it: 'hermite'.
     """
 
     mode: str
@@ -111,10 +117,12 @@ class InputConfig:
     fixed_mach: float
     alpha_limit: float
     q_limit: float
+    extrapolation: str = 'hermite'
 
     def __post_init__(self):
         for name, choices in (('mode', INPUT_MODES), ('underrun_policy', UNDERRUN_POLICIES),
-                              ('interpolation', INTERPOLATIONS)):
+                              ('interpolation', INTERPOLATIONS),
+                              ('extrapolation', tuple(EXTRAPOLATIONS))):
             if getattr(self, name) not in choices:
                 raise InputConfigError(f'{name} = {getattr(self, name)!r} is not one of '
                                        f'{choices}')
@@ -157,7 +165,8 @@ def logged_dataclass(cls, values, label, error):
     of another version, or a tampered one); the fields are validated by ``cls``.
     """
     names = {f.name for f in fields(cls)}
-    unknown, missing = set(values) - names, names - set(values)
+    needed = {f.name for f in fields(cls) if f.default is MISSING}     # others: older logs
+    unknown, missing = set(values) - names, needed - set(values)
     if unknown or missing:
         raise error(f'{label}: unknown {sorted(unknown)}, missing {sorted(missing)}')
     return cls(**values)
@@ -279,19 +288,37 @@ def linear(s, h, p0, p1):
     return p1 + (p1 - p0) * (s - 1.0), slope
 
 
-def joint_motion(s, h, p0, d0, p1, d1, cubic, rates_known=None):
+def hermite_extrapolated(s, h, p0, d0, p1, d1, order=3):
+    """``hermite``, continued past the end (``s`` > 1) to the given polynomial ``order``.
+
+    ``order`` 3: the cubic itself; 2: its Taylor polynomial at the end,
+    p1 + d1 tau + a1 tau^2 / 2 with the cubic's acceleration there,
+    a1 = (6 (p0 - p1) / h + 2 d0 + 4 d1) / h; 1: p1 + d1 tau (the rate held);
+    tau = (s - 1) h [s]. Equal to ``hermite`` for ``s`` <= 1.
+    """
+    if order == 3 or s <= 1.0:
+        return hermite(s, h, p0, d0, p1, d1)
+    tau = (s - 1.0) * h
+    if order == 1:
+        return p1 + d1 * tau, d1, 0.0
+    a1 = (6.0 * (p0 - p1) / h + 2.0 * d0 + 4.0 * d1) / h
+    return p1 + (d1 + 0.5 * a1 * tau) * tau, d1 + a1 * tau, a1
+
+
+def joint_motion(s, h, p0, d0, p1, d1, cubic, rates_known=None, order=3):
     """Position, rate and acceleration (None: not known) of a joint at fraction ``s``.
 
     Between positions ``p0``, ``p1`` with velocities ``d0``, ``d1`` (floats, or
     arrays of joints) over ``h`` seconds: Hermite with the velocities (``cubic``);
     else linear (rates from the slope where the messages carry no velocity, NaN,
     or interpolated velocities). ``rates_known``: whether the velocities are given
-    (default: neither is NaN, for floats).
+    (default: neither is NaN, for floats). ``order``: the cubic's past the end
+    (``hermite_extrapolated``).
     """
     if not (rates_known if rates_known is not None else d0 == d0 and d1 == d1):
         return (*linear(s, h, p0, p1), None)
     if cubic:
-        return hermite(s, h, p0, d0, p1, d1)
+        return hermite_extrapolated(s, h, p0, d0, p1, d1, order)
     return linear(s, h, p0, p1)[0], linear(s, h, d0, d1)[0], None
 
 
@@ -596,15 +623,16 @@ class AlignedInputs:
         speed, chord = mach * params.speed_of_sound, params.chord
         arm = (config.pitch_axis - 0.25) * chord
         offset, plunge = config.alpha_offset, bool(config.plunge_joint)
+        order = EXTRAPOLATIONS[config.extrapolation]
 
         def joint_motion_at(t_ns):
             before, after, s, h = interval(t_ns)
             theta, theta_dot, theta_ddot = joint_motion(s, h, before[0], before[1], after[0],
-                                                        after[1], cubic)
+                                                        after[1], cubic, order=order)
             h_dot = h_ddot = 0.0            # no plunge joint: h = 0
             if plunge:
                 _, h_dot, h_ddot = joint_motion(s, h, before[2], before[3], after[2],
-                                                after[3], cubic)
+                                                after[3], cubic, order=order)
             # joint_inputs, and its d/dt at constant V: the rates of the model's cubic hold
             alpha = theta + offset - (h_dot + arm * theta_dot) / speed
             if theta_ddot is None or h_ddot is None:
@@ -629,6 +657,7 @@ class AlignedInputs:
         """``_motion`` of the ``stamped`` samples (alpha, mach, q)."""
         config = self.config
         rate_scale = self.airfoil.speed_of_sound / self.airfoil.chord  # alpha_dot = q M a / c
+        order = EXTRAPOLATIONS[config.extrapolation]
 
         def stamped_motion_at(t_ns):
             before, after, s, h = interval(t_ns)
@@ -639,9 +668,9 @@ class AlignedInputs:
             if not cubic:
                 return linear(s, h, before[0], after[0])[0], linear(
                     s, h, before[2], after[2])[0], mach, None
-            alpha, alpha_dot, alpha_ddot = hermite(
+            alpha, alpha_dot, alpha_ddot = hermite_extrapolated(
                 s, h, before[0], before[2] * before[1] * rate_scale,
-                after[0], after[2] * after[1] * rate_scale)
+                after[0], after[2] * after[1] * rate_scale, order)
             scale = 1.0 / (mach * rate_scale)
             return alpha, alpha_dot * scale, mach, (alpha_dot, alpha_ddot * scale)
 

@@ -442,6 +442,25 @@ def test_inputs_over_instants_are_inputs_at_each(overrides):
         assert each[-1][3] == instants[-1] - aligned.newest_stamp(known_ns)
 
 
+@pytest.mark.parametrize('order', (3, 2, 1), ids=('cubic', 'quadratic', 'linear'))
+def test_hermite_extrapolated_is_exact_for_a_motion_of_its_order(order):
+    from airfoil_ros.inputs import hermite, hermite_extrapolated
+
+    def motion(t):          # a polynomial of degree ``order``: position, rate, acceleration
+        c = (0.1, 2.0, -30.0, 400.0)[:order + 1]
+        return (sum(k * t ** n for n, k in enumerate(c)),
+                sum(n * k * t ** (n - 1) for n, k in enumerate(c) if n),
+                sum(n * (n - 1) * k * t ** (n - 2) for n, k in enumerate(c) if n > 1))
+    h = 2e-3
+    (p0, d0, _), (p1, d1, _) = motion(0.0), motion(h)
+    for s in (0.3, 1.0):                        # between the samples: the cubic
+        assert hermite_extrapolated(s, h, p0, d0, p1, d1, order) == hermite(
+            s, h, p0, d0, p1, d1)
+    for s in (1.5, 3.0, 6.0):                   # past the newest: exact to its order
+        assert hermite_extrapolated(s, h, p0, d0, p1, d1, order) == pytest.approx(
+            motion(s * h), rel=1e-9, abs=1e-12)
+
+
 # --- latency budget (issue 15 item 2) --------------------------------------------------
 
 def test_latency_budget_reports_percentiles_the_late_share_and_the_delay_that_covers():

@@ -16,7 +16,7 @@ run with one configuration is replayed in one vectorized ``simulate`` per reset.
 Topics are found by suffix (a bag recorded under a namespace).
 """
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 import json
 import math
 from typing import Dict, List, Tuple
@@ -160,8 +160,12 @@ def _airfoil(config):
     return AirfoilParams.from_dict(json.loads(config['airfoil_params']))
 
 
-def replay_run(recording):
+def replay_run(recording, inputs=None, on_time=False):
     """Re-run every logged tick through ``stepping.Stepper``, as the node ran it.
+
+    ``inputs``: a function of each logged InputConfig returning the one to replay
+    with (what-if runs, e.g. another ``extrapolation``); ``on_time``: every sample
+    received at its stamp (no underrun: the loads of the samples).
 
     Returns (inputs, loads): (N, 3) alpha, q, mach and (N, 4) cn, cm, cc, cd per
     logged step, NaN where the replay gave no step; a wing's are (N, 3, sections)
@@ -174,8 +178,13 @@ def replay_run(recording):
     """
     changes = sorted(recording.configs, key=lambda item: item[0])
     first = changes[0][1]
-    runs = {tick: run_config(data, first) for tick, data in changes[1:]}
-    stepper = Stepper(run_config(first, first))
+
+    def configured(data):
+        run = run_config(data, first)
+        return run if inputs is None else replace(run, inputs=inputs(run.inputs))
+
+    runs = {tick: configured(data) for tick, data in changes[1:]}
+    stepper = Stepper(configured(first))
     ticks = recording.stamps_ns.tolist()
     instants = _instants(recording).tolist()
     recorded = recording.values[:, :3].tolist()
@@ -183,6 +192,8 @@ def replay_run(recording):
     for row, tick in enumerate(ticks):
         rows_of.setdefault(tick, []).append(row)
     feed = _SampleFeed(recording, stepper.aligned, first)
+    if on_time:
+        feed.receives = [stamp for stamp, _ in feed.samples]
     sections = () if stepper.run.wing is None else (stepper.run.wing.count,)
     inputs = np.full((len(ticks), 3) + sections, np.nan)
     loads = np.full((len(ticks), 4) + sections, np.nan)
