@@ -289,7 +289,9 @@ def test_play_drives_a_node_whose_output_matches_the_recording(tmp_path):
     common, mine, theirs = np.intersect1d(source.stamps_ns, played.stamps_ns,
                                           return_indices=True)
     assert len(common) >= 55
-    np.testing.assert_allclose(played.values[theirs], source.values[mine], rtol=0, atol=1e-9)
+    # (play says when a tick's loads did not come before the inputs after it went out)
+    np.testing.assert_allclose(played.values[theirs], source.values[mine], rtol=0, atol=1e-9,
+                               err_msg=play.stdout)
 
 
 def test_write_error_is_reported_and_streaming_goes_on(tmp_path):

@@ -30,7 +30,9 @@ from rosgraph_msgs.msg import Clock
 INPUT_NAMES = ('alpha', 'q', 'mach', 'inputs', 'joint_states')
 TICK_NAME = 'airloads'
 TICK_PAUSE_S = 0.005            # without a node publishing the loads: a fixed pause
-TICK_WAIT_S = 0.5               # longest wait for the node's loads of a tick
+# Longest wait for the node's loads of a tick (normally a few ms; a loaded machine
+# stalls a node for seconds now and then): the ticks it ran out on are reported.
+TICK_WAIT_S = 5.0
 ACK_TIMEOUT_S = 2.0
 _HEADER_STAMP = struct.Struct('<iI')       # std_msgs/Header stamp, behind the CDR header
 
@@ -45,6 +47,7 @@ class _TickListener:
 
     def __init__(self, node, topic, message_type):
         self.stamps = set()
+        self.missed = 0                 # ticks whose loads did not come within TICK_WAIT_S
         self._node, self._topic = node, topic
         node.create_subscription(message_type, topic, self._on_loads, QoSProfile(
             depth=1000, reliability=ReliabilityPolicy.BEST_EFFORT))   # matches either kind
@@ -64,7 +67,10 @@ class _TickListener:
         if not self._node.count_publishers(self._topic):
             time.sleep(TICK_PAUSE_S)
             return TICK_PAUSE_S
-        while stamp_ns not in self.stamps and time.monotonic() - begin < TICK_WAIT_S:
+        while stamp_ns not in self.stamps:
+            if time.monotonic() - begin > TICK_WAIT_S:
+                self.missed += 1
+                break
             self._executor.spin_once(timeout_sec=0.002)
         return time.monotonic() - begin
 
@@ -178,4 +184,8 @@ def play(path, rate=1.0, clock=False, namespace=None, domain_id=None, print_line
         node.destroy_node()
         context.try_shutdown()
     print_line(f'published {published} messages')
+    if ticks is not None and ticks.missed:
+        print_line(f'{ticks.missed} ticks: the node published no loads within {TICK_WAIT_S:g} s; '
+                   'the inputs logged at their instant went out without them (the node may '
+                   'have stepped on them early)')
     return published
