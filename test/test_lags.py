@@ -63,9 +63,11 @@ R_RANGES = {'series': (-8.0, -2.01), 'expm1': (-1.99, -0.01), 'exp': (0.01, 3.0)
 @pytest.mark.parametrize('exponents', R_RANGES.values(), ids=R_RANGES.keys())
 def test_hold_weights_array_equals_the_scalar_weights(exponents):
     r = -np.logspace(*exponents, 401)
-    decay, hold, ramp = hold_weights_array(r / 1e-3, 1e-3 + 0.0 * r)
-    for i in range(r.size):
-        assert (decay[i], hold[i], ramp[i]) == hold_weights(float(r[i]) / 1e-3, 1e-3)
+    weights = hold_weights_array(r / 1e-3, 1e-3 + 0.0 * r)
+    scalar = np.array([hold_weights(float(x) / 1e-3, 1e-3) for x in r]).T
+    # the same formulas: equal but for numpy's exp, expm1 against math's (an ulp at most)
+    for array, expected in zip(weights, scalar):
+        np.testing.assert_allclose(array, expected, rtol=1e-15, atol=0.0)
 
 
 @pytest.mark.parametrize('exponents', R_RANGES.values(), ids=R_RANGES.keys())

@@ -92,9 +92,10 @@ def hold_weights(rate: float, h: float) -> Tuple[float, float, float]:
     Exact solution for v linear from v0 to v1 across the step, with r = rate h:
     ``z1 = e^r z0 + (1 - e^r) v0 - (v1 - v0) (e^r - 1 - r)/r``
     ``   = E z0 + P v0 + Q v1`` with ``E = e^r``, ``Q = -(e^r - 1 - r)/r``, ``P = 1 - E - Q``.
-    Computed as ``E = 1 + expm1(r)`` (``exp(r)`` for |r| >= 1, where 1 + expm1 would lose
-    E's relative precision), ``P = -Q - expm1(r)``, and for |r| < 1e-2 Q from its
-    series and ``expm1(r) = r (1 - Q)``: one transcendental below |r| = 1.
+    One transcendental: ``P = -Q - expm1(r)``; for |r| < 1e-2 Q from its series and
+    ``expm1(r) = r (1 - Q)``, ``E = 1 + expm1(r)``; up to |r| = 1 ``expm1`` and
+    ``E = 1 + expm1(r)``; beyond, ``E = exp(r)`` and ``expm1(r) = E - 1`` (no
+    cancellation there, and E keeps its relative precision).
 
     Parameters
     ----------
@@ -118,18 +119,25 @@ def hold_weights(rate: float, h: float) -> Tuple[float, float, float]:
     if abs(r) < _SERIES_LIMIT:
         ramp = _ramp_weight_series(r)
         expm1_r = r * (1.0 + ramp)
-    else:
+        decay = 1.0 + expm1_r
+    elif abs(r) < 1.0:
         expm1_r = math.expm1(r)
+        decay = 1.0 + expm1_r
         ramp = (expm1_r - r) / r
-    return (1.0 + expm1_r if abs(r) < 1.0 else math.exp(r)), ramp - expm1_r, -ramp
+    else:
+        decay = math.exp(r)
+        expm1_r = decay - 1.0
+        ramp = (expm1_r - r) / r
+    return decay, ramp - expm1_r, -ramp
 
 
 def hold_weights_array(rates, h):
     """Vectorized ``hold_weights`` for arrays of rates [1/s] and steps [s].
 
-    The same formulas element by element, so the weights equal the stepper's; an
-    array whose every |r| lies on one side of 1e-2 (and of 1) takes one branch
-    without masks (a lag's column in ``simulate``).
+    The same formulas element by element, so the weights equal the stepper's to
+    rounding (numpy's exp and expm1 against math's); an array whose every |r| falls
+    in one of the three ranges takes its branch without masks (a lag's column in
+    ``simulate``).
 
     Returns
     -------
@@ -139,25 +147,38 @@ def hold_weights_array(rates, h):
     if not r.size:
         return r, r.copy(), r.copy()
     lowest, highest = r.min(), r.max()
-    if highest <= -_SERIES_LIMIT or lowest >= _SERIES_LIMIT:
-        expm1_r = np.expm1(r)
-        ramp = expm1_r - r
-        ramp /= r
-    elif -_SERIES_LIMIT < lowest and highest < _SERIES_LIMIT:
+    if highest <= -1.0 or lowest >= 1.0:                  # every |r| >= 1
+        decay = np.exp(r)
+        expm1_r = decay - 1.0
+        ramp = (expm1_r - r) / r
+    elif -1.0 < lowest and highest < 1.0 and (highest <= -_SERIES_LIMIT
+                                              or lowest >= _SERIES_LIMIT):
+        expm1_r = np.expm1(r)                             # every |r| in [1e-2, 1)
+        decay = 1.0 + expm1_r
+        ramp = (expm1_r - r) / r
+    elif -_SERIES_LIMIT < lowest and highest < _SERIES_LIMIT:   # every |r| < 1e-2
         ramp = _ramp_weight_series(r)
         expm1_r = r * (1.0 + ramp)
-    else:                               # the series only where it is needed
-        small = np.abs(r) < _SERIES_LIMIT
-        r_small = r[small]
-        r_safe = np.where(small, 1.0, r)
-        expm1_r = np.expm1(r_safe)
-        ramp = (expm1_r - r_safe) / r_safe
-        ramp[small] = ramp_small = _ramp_weight_series(r_small)
-        expm1_r[small] = r_small * (1.0 + ramp_small)
-    if -1.0 < lowest and highest < 1.0:
         decay = 1.0 + expm1_r
-    else:
-        decay = np.where(np.abs(r) < 1.0, 1.0 + expm1_r, np.exp(r))
+    else:                               # each branch where it applies
+        magnitude = np.abs(r)
+        small = magnitude < _SERIES_LIMIT
+        some_small = small.any()
+        r_safe = np.where(small, 1.0, r) if some_small else r
+        expm1_r = np.expm1(r_safe)
+        some_large = lowest <= -1.0 or highest >= 1.0
+        if some_large:
+            large = magnitude >= 1.0
+            exp_r = np.exp(r)
+            expm1_r = np.where(large, exp_r - 1.0, expm1_r)
+        ramp = (expm1_r - r_safe) / r_safe
+        if some_small:
+            r_small = r[small]
+            ramp[small] = ramp_small = _ramp_weight_series(r_small)
+            expm1_r[small] = r_small * (1.0 + ramp_small)
+        decay = 1.0 + expm1_r
+        if some_large:
+            decay = np.where(large, exp_r, decay)
     return decay, ramp - expm1_r, -ramp
 
 
