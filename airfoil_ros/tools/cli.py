@@ -29,9 +29,17 @@ def _positive(kind):
     return convert
 
 
+class _OneLineParser(argparse.ArgumentParser):
+    """An argument parser whose errors are one line (the usage stays in ``--help``)."""
+
+    def error(self, message):
+        """Print ``prog: message`` and exit with 2, as argparse does, without the usage."""
+        self.exit(2, f'{self.prog}: {message} (see {self.prog} --help)\n')
+
+
 def build_parser():
     """Build the ``airfoil-ros`` argument parser."""
-    parser = argparse.ArgumentParser(prog='airfoil-ros', description=__doc__)
+    parser = _OneLineParser(prog='airfoil-ros', description=__doc__)
     commands = parser.add_subparsers(dest='command', required=True)
 
     sub = commands.add_parser('freq', help='frequency response table (paper Figs. 5-6)')

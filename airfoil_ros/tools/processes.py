@@ -3,7 +3,7 @@
 """Starting and stopping the package's nodes from the tools (demo, benchmarks).
 
 ``executable`` finds a console script, ``config_file`` a shipped parameter file,
-``domain_id`` the ROS domain a benchmark uses, ``demo_domain_id`` a demo's,
+``domain_id`` the quiet ROS domain a benchmark uses, ``demo_domain_id`` a demo's,
 ``stop_processes`` ends them with SIGINT (as a user's Ctrl-C) and kills what does
 not stop, ``tool_node`` runs a tool's own node (a probe or a publisher) beside them.
 """
@@ -15,6 +15,7 @@ import shutil
 import signal
 import subprocess
 import sys
+import time
 
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
@@ -41,12 +42,52 @@ def config_file(name):
     return Path(__file__).resolve().parents[2] / 'config' / name
 
 
-def domain_id(first, count):
-    """Return a ROS domain for a run: one of ``first`` .. ``first + count - 1`` from the pid.
+# How long a probe listens for other nodes in a domain [s]: on one machine, discovery
+# of a running node took under 0.2 s here (the shared-memory and loopback locators).
+PROBE_LISTEN_S = 0.6
 
-    Runs of the tools stay apart from each other and from other nodes this way.
+
+def domain_is_quiet(domain, listen_s=PROBE_LISTEN_S):
+    """Return True when no node but a probe of ours shows up in ``domain`` within ``listen_s``."""
+    context = rclpy.Context()
+    rclpy.init(context=context, domain_id=domain)
+    try:
+        node = rclpy.create_node('airfoil_ros_domain_probe', context=context,
+                                 enable_rosout=False, start_parameter_services=False)
+        try:
+            deadline = time.monotonic() + listen_s
+            while time.monotonic() < deadline:
+                others = [name for name, _ in node.get_node_names_and_namespaces()
+                          if name != 'airfoil_ros_domain_probe']
+                if others:
+                    return False
+                time.sleep(0.05)
+            return True
+        finally:
+            node.destroy_node()
+    finally:
+        context.try_shutdown()
+
+
+def domain_id(first, count):
+    """Return a quiet ROS domain for a run, among ``first`` .. ``first + count - 1``.
+
+    The search starts at the one the pid picks and takes the first domain in which no
+    other node shows up (``domain_is_quiet``), so a run's figures are its own nodes'
+    and not those of another run or a rig on the same network.
+
+    Raises
+    ------
+    RuntimeError
+        Every domain of the range has nodes in it.
     """
-    return first + os.getpid() % count
+    start = os.getpid() % count
+    for offset in range(count):
+        candidate = first + (start + offset) % count
+        if domain_is_quiet(candidate):
+            return candidate
+    raise RuntimeError(f'every ROS domain of {first}..{first + count - 1} has nodes in it: '
+                       'set ROS_DOMAIN_ID to the one to use')
 
 
 # rclpy accepts ROS_DOMAIN_ID 0..232 (the DDS port arithmetic's limit).
@@ -57,7 +98,7 @@ def demo_domain_id(first=60, count=40):
     """Return a demo's ROS domain: ``ROS_DOMAIN_ID`` when set, else ``domain_id(first, count)``.
 
     With ``ROS_DOMAIN_ID`` exported, ``ros2 topic echo /airloads`` in the same shell
-    sees the demo; without it the demo keeps away from other nodes.
+    sees the demo; without it the demo runs in a domain where no other node is.
 
     Raises
     ------
