@@ -4,6 +4,7 @@
 
 import math
 import os
+import re
 import shutil
 import signal
 import subprocess
@@ -129,6 +130,7 @@ def _drive(probe, node_args, motion_args, input_topic, count):
         results = [_stop(process) for process in (motion, node)]
     for code, output in results:
         assert code == 0 and 'Traceback' not in output, output
+    return [output for _, output in results]
 
 
 def test_motion_node_drives_airloads_node_in_real_time(probe):
@@ -216,21 +218,24 @@ def test_joint_states_from_motion_node_give_the_solution_of_the_samples(
     # margins, 0.1 % of amplitude rms and 0.5 % max.
     from airfoil_ros.bag.columns import read_columns
     log = tmp_path / 'joints.mcap'
-    _drive(probe, ['-p', 'input_mode:=joint_states', '-p', f'input_delay:={delay}',
-                   '-p', f'underrun_policy:={policy}', '-p', 'plunge_joint:=plunge',
-                   # linear interpolation: the first-order hold simulate is compared with
-                   '-p', 'interpolation:=linear',
-                   '-p', f'mcap_path:={log}'], ['-p', 'output:=joint_states'],
-           'joint_states', 3000)
+    motion_output, node_output = _drive(probe, [
+        '-p', 'input_mode:=joint_states', '-p', f'input_delay:={delay}',
+        # reliable: best effort loses samples while a process stalls (measured:
+        # one at a stall's start, all past ~250 ms of a stopped receiver)
+        '-p', 'input_reliability:=reliable',
+        '-p', f'underrun_policy:={policy}', '-p', 'plunge_joint:=plunge',
+        # linear interpolation: the first-order hold simulate is compared with
+        '-p', 'interpolation:=linear',
+        '-p', f'mcap_path:={log}'], ['-p', 'output:=joint_states'], 'joint_states', 3000)
     columns = read_columns(log, ['/airloads', '/joint_states', '/mach'])
     loads, joints = columns['/airloads'], columns['/joint_states']
     assert joints.names[:2] == ('pitch', 'plunge') and np.all(columns['/mach'].position == 0.4)
-    # motion_node samples its grid: a stall delays samples, leaves no gap in them; the
-    # best-effort transport may lose one now and then (seen twice on 2026-12-17 in full
-    # runs, since the tick thread takes its own inputs): a few whole periods, never many.
+    # motion_node samples its grid: a stall delays samples, leaves no gap in them but
+    # those it skips after one beyond its max_catch_up (1 s), and it counts those.
+    skipped = int(re.search(r'skipped after a stall beyond 1 s: (\d+)', motion_output)[1])
     steps = np.diff(joints.stamp_ns)
     assert np.all(steps > 0) and np.all(steps % 1_000_000 == 0)
-    assert np.count_nonzero(steps != 1_000_000) <= 3, steps[steps != 1_000_000]
+    assert np.sum(steps // 1_000_000 - 1) <= skipped, steps[steps != 1_000_000]
     stamps = loads.stamp_ns
     # Interpolate on times relative to the first tick: float64 of ns since 1970 has
     # a 256 ns resolution.
@@ -252,9 +257,17 @@ def test_joint_states_from_motion_node_give_the_solution_of_the_samples(
             kept &= ~((stamps >= sent - 50_000_000) & (stamps <= received + 100_000_000))
         assert np.count_nonzero(kept) >= 0.8 * stamps.size
     else:
-        # Every instant of the tick grid once, in order (late ones waited for), none
-        # dropped: nothing to leave out.
-        assert np.all(np.diff(stamps) == 1_000_000)
+        # Every instant of the tick grid once, in order (late ones waited for), but those
+        # the node counts as not stepped: skipped after a stall beyond max_catch_up (its
+        # run summary) and dropped after waiting input_timeout (its last diagnostics in
+        # the log; seen under load: a 1.2 s stall, 1201 + 194 instants, the whole gap).
+        from airfoil_ros.bag.reader import read_messages
+        diagnostics = [message for topic, _, message in read_messages(log)
+                       if topic == '/diagnostics'][-1].status[0].values
+        dropped = int({kv.key: kv.value for kv in diagnostics}['input_wait_dropped'])
+        instants_skipped = int(re.search(r'instants_skipped (\d+)', node_output)[1])
+        assert np.all(np.diff(stamps) > 0) and np.all(np.diff(stamps) % 1_000_000 == 0)
+        assert np.sum(np.diff(stamps) // 1_000_000 - 1) <= instants_skipped + dropped
     for column, name in enumerate(('cn', 'cm')):
         amplitude = 0.5 * np.ptp(expected[:, column])
         difference = (live[kept, column] - expected[kept, column]) / amplitude
