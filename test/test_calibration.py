@@ -75,6 +75,22 @@ def test_rms_objective_recovers_the_constants_and_its_cost_is_the_sum_of_rms():
         cal.calibrate(frames, START, free=('t_p',), sampling=FAST, objective='median')
 
 
+def test_restarts_continue_the_fit_until_the_cost_stops_falling():
+    # A fit stopped short (a loose tolerance) and restarted from its own result: each restart
+    # starts at the previous cost, so the cost never rises, and it stops once a restart
+    # gains less than the tolerance; every evaluation of every restart is in the history.
+    truth = replace(START, **TRUE)
+    frames = synthetic_frames(truth, conditions=CONDITIONS[:3])
+    once = cal.calibrate(frames, START, free=tuple(TRUE), sampling=FAST, tolerance=1e-2)
+    again = cal.calibrate(frames, START, free=tuple(TRUE), sampling=FAST, tolerance=1e-2,
+                          restarts=3)
+    assert again.cost <= once.cost and again.evaluations > once.evaluations
+    assert len(again.history) == again.evaluations
+    assert min(cost for _, cost, _ in again.history) == pytest.approx(again.cost, rel=1e-12)
+    with pytest.raises(cal.CalibrationError, match=r'restarts = -1 must be an int >= 0'):
+        cal.calibrate(frames, START, free=('t_p',), sampling=FAST, restarts=-1)
+
+
 def test_folds_split_by_frame_each_frame_once():
     names = [f'frame_{i}' for i in range(23)]
     folds = cal.split_folds(names, 5, seed=3)

@@ -562,7 +562,7 @@ def _check_weights(weights):
 
 def calibrate(frames, stall, free=DEFAULT_FREE, bounds=None, weights=None,
               sampling=Sampling(), max_evaluations=200, tolerance=1e-4, progress=None,
-              objective='squares'):
+              objective='squares', restarts=0):
     """Fit the named constants of ``stall`` (StallParams) to the frames.
 
     Parameters
@@ -590,6 +590,10 @@ def calibrate(frames, stall, free=DEFAULT_FREE, bounds=None, weights=None,
         What is minimized (``OBJECTIVES``): the sum of the frames' squared weighted rms
         errors (the residuals model - data at every data point), or the sum of their
         weighted rms errors (one residual per frame and coefficient).
+    restarts : int
+        Restart ``least_squares`` from its result up to this many times while the cost
+        still falls by more than ``tolerance`` (relative): the trust region shrinks on the
+        model's piecewise-smooth residuals and can stop short; a restart opens it again.
 
     Returns
     -------
@@ -602,6 +606,8 @@ def calibrate(frames, stall, free=DEFAULT_FREE, bounds=None, weights=None,
     if objective not in OBJECTIVES:
         raise CalibrationError(f'objective = {objective!r}: expected one of '
                                f'{", ".join(OBJECTIVES)}')
+    if not (isinstance(restarts, int) and restarts >= 0):
+        raise CalibrationError(f'restarts = {restarts!r} must be an int >= 0')
     if not (isinstance(max_evaluations, int) and max_evaluations >= 1):
         raise CalibrationError(f'max_evaluations = {max_evaluations!r} must be an int >= 1')
     low = np.array([chosen[n][0] for n in free])
@@ -644,19 +650,25 @@ def calibrate(frames, stall, free=DEFAULT_FREE, bounds=None, weights=None,
         return np.stack(columns, axis=1)
 
     x0 = np.array([getattr(stall, n) for n in free])
-    result = least_squares(fun, x0, jac=jac, bounds=(low, high), x_scale=span, ftol=tolerance,
-                           xtol=tolerance, gtol=tolerance, max_nfev=max_evaluations,
-                           method='trf')
-    if result.status <= 0:
-        raise NotConvergedError(
-            f'least_squares did not converge in {result.nfev} evaluations (status '
-            f'{result.status}: {result.message}): allow more evaluations or free fewer '
-            'constants')
+    evaluations, previous_cost = 0, math.inf
+    for attempt in range(restarts + 1):
+        result = least_squares(fun, x0, jac=jac, bounds=(low, high), x_scale=span,
+                               ftol=tolerance, xtol=tolerance, gtol=tolerance,
+                               max_nfev=max_evaluations, method='trf')
+        evaluations += result.nfev
+        if result.status <= 0:
+            raise NotConvergedError(
+                f'least_squares did not converge in {result.nfev} evaluations (status '
+                f'{result.status}: {result.message}): allow more evaluations or free fewer '
+                'constants')
+        if result.cost >= previous_cost * (1.0 - tolerance):
+            break
+        x0, previous_cost = result.x, result.cost
     fitted = with_values(result.x)
     before = {f.name: frame_errors(f, stall, sampling) for f in frames}
     after = {f.name: frame_errors(f, fitted, sampling) for f in frames}
     return Calibration(fitted, stall, free, chosen, before, after, history, int(result.status),
-                       str(result.message), int(result.nfev), counts['jacobians'],
+                       str(result.message), evaluations, counts['jacobians'],
                        float(result.cost))
 
 

@@ -43,6 +43,8 @@ def add_parser(commands):
     sub.add_argument('--max-evaluations', type=int, default=200,
                      help='evaluations at trial points per fit')
     sub.add_argument('--tolerance', type=float, default=1e-4, help='ftol = xtol of the fit')
+    sub.add_argument('--restarts', type=int, default=0, help='restart the fit from its result '
+                     'up to this many times while the cost falls by more than the tolerance')
     sub.add_argument('--jobs', type=int, default=1, choices=(1, 2),
                      help='processes for the folds')
     sub.add_argument('--plot', help='write a PNG grid of the loops (data, before, after)')

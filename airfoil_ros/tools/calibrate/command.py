@@ -84,7 +84,10 @@ def command_line(args):
         words += ['--mach-window', *(f'{v:g}' for v in args.mach_window)]
     words += ['--cycles', str(args.cycles), '--samples-per-cycle', str(args.samples_per_cycle),
               '--max-evaluations', str(args.max_evaluations), '--tolerance',
-              f'{args.tolerance:g}', '--out', args.out]
+              f'{args.tolerance:g}']
+    if args.restarts:
+        words += ['--restarts', str(args.restarts)]
+    words += ['--out', args.out]
     if args.plot:
         words += ['--plot', args.plot]
     return shlex.join(words)
@@ -145,7 +148,8 @@ def table_file_text(args, table_text, stall, free, frames, rows, summary, sampli
         'start': {name: getattr(stall['start'], name) for name in CONSTANT_NAMES},
         'bounds': {name: list(stall['bounds'][name]) for name in free},
         'weights': weights, 'cycles': sampling.cycles, 'per_cycle': sampling.per_cycle,
-        'tolerance': args.tolerance, 'objective': args.objective, 'folds': args.folds,
+        'tolerance': args.tolerance, 'objective': args.objective, 'restarts': args.restarts,
+        'folds': args.folds,
         'seed': args.seed,
         'cost': stall['cost'],
         'frames': {name: {key: [float(v) for v in values] for key, values in row.items()}
@@ -264,7 +268,8 @@ def calibrate(args):
     sampling = cal.Sampling(args.cycles, args.samples_per_cycle)
     options = {'free': tuple(args.free), 'bounds': bounds or None, 'weights': weights,
                'sampling': sampling, 'max_evaluations': args.max_evaluations,
-               'tolerance': args.tolerance, 'objective': args.objective}
+               'tolerance': args.tolerance, 'objective': args.objective,
+               'restarts': args.restarts}
     cal.check_free(args.free, bounds, start)
     print(f'{len(frames)} frames; fitting {", ".join(args.free)} from '
           + ', '.join(f'{n} {getattr(start, n):g}' for n in args.free))
