@@ -213,3 +213,18 @@ def test_defect17_14_flutter_accepts_what_section_node_accepts(tmp_path, capsys,
     assert main(['flutter', '--section', str(path)]) == status
     captured = capsys.readouterr()
     assert expected in (captured.out if status == 0 else captured.err)
+
+
+def test_bench_reaches_the_wing_benchmarks(capsys):
+    assert main(['bench', '--wing-tick', '--sections', '3', '--repeats', '1']) == 0
+    rows = [line.split() for line in capsys.readouterr().out.splitlines()]
+    row = next(row for row in rows if row and row[0] == '3')
+    parts, total = [float(value) for value in row[1:-1]], float(row[-1])
+    # The total is the sum of the parts it lists, each a CPU time > 0.
+    assert all(part > 0 for part in parts)
+    assert total == pytest.approx(sum(parts), rel=0.02, abs=0.3)
+
+
+def test_bench_extrapolation_names_a_missing_log(tmp_path, capsys):
+    assert main(['bench', '--extrapolation', str(tmp_path / 'none.mcap')]) == 2
+    assert 'none.mcap does not exist' in capsys.readouterr().err

@@ -296,6 +296,29 @@ def test_demo_compares_live_with_offline_and_counts_the_finished_file(tmp_path):
     written = int(re.search(r'\((\d+) messages in the file\)', output).group(1))
     assert written == sum(topic['count'] for topic in read_summary(log).values())
     assert (tmp_path / 'demo.png').stat().st_size > 10_000
+    run, missed, due = (int(value) for value in re.search(
+        r'(\d+) ticks run, (\d+) missed \([0-9.]+ % of (\d+) due\)', output).groups())
+    assert run + missed == due and run > 0, output
+    assert re.search(r'^verdict: (ok|WARNING)', output, re.MULTILINE), output
+
+
+def test_demo_refuses_figures_a_foreign_publisher_shares(tmp_path):
+    # Another graph in the demo's domain (ROS_DOMAIN_ID set: the demo does not search
+    # for a quiet one) publishing on `airloads`: the demo's figures would mix its loads.
+    import rclpy
+    from sensor_msgs.msg import JointState
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    stranger = rclpy.create_node('stranger', context=context)
+    stranger.create_publisher(JointState, 'airloads', 10)
+    try:
+        result = subprocess.run([_script('airfoil-ros'), 'demo', '--duration', '2'],
+                                capture_output=True, text=True, timeout=120)
+    finally:
+        stranger.destroy_node()
+        context.try_shutdown()
+    assert result.returncode == 1, result.stdout + result.stderr
+    assert '2 publishers on airloads in ROS domain' in result.stderr
 
 
 def test_demo_refuses_a_duration_that_is_not_positive():

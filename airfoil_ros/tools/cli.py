@@ -137,7 +137,8 @@ def build_parser():
                      help='--node: live loads against the offline solution, by input mode')
     sub.add_argument('--sections', type=_positive(int), nargs='+',
                      help='--node: a wing of N sections in one node, for each N (e.g. 1 10 '
-                     '50 200 1000; --rates default 1000, and 500 from 1000 sections on)')
+                     '50 200 1000; --rates default 1000, and 500 from 1000 sections on); '
+                     '--batch, --wing-tick: the N to time')
     sub.add_argument('--motion-rates', type=_positive(float), nargs='+',
                      default=[1000.0, 500.0], help='--fidelity: motion_node rates [Hz]')
     sub.add_argument('--modes', nargs='+',
@@ -160,6 +161,15 @@ def build_parser():
                      help='MCAP logger throughput and replay speed instead of the model')
     sub.add_argument('--table', action='store_true',
                      help='load time and memory of a 10^6-row airfoil table (CSV)')
+    sub.add_argument('--batch', action='store_true',
+                     help='the step of N sections at once (BatchModel, offline) against N '
+                     'Model steps, for --sections N... (default 1 10 50 200 1000)')
+    sub.add_argument('--wing-tick', action='store_true',
+                     help="a wing node's tick, offline, part by part, for --sections N...")
+    sub.add_argument('--extrapolation', nargs='+', metavar='LOG',
+                     help='replay logs of underrun_policy extrapolate with each '
+                     'extrapolation (hermite, quadratic, linear): errors by distance past '
+                     'the newest sample')
     sub.add_argument('--set', action='append', metavar='NAME:=VALUE',
                      help='--node: another airloads_node parameter (repeatable)')
     sub.add_argument('--realtime-priority', type=int, default=0,

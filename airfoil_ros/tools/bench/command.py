@@ -27,6 +27,15 @@ def bench(args):
         from airfoil_ros.tools.bench.aeroelastic import run_aeroelastic_benchmarks
         run_aeroelastic_benchmarks(args.duration, args.repeats)
         return 0
+    if args.batch or args.wing_tick:
+        from airfoil_ros.tools.bench import batch, wing_tick
+        argv = ['--repeats', str(min(args.repeats, 3))]
+        if args.sections:
+            argv += ['--sections', *map(str, args.sections)]
+        return (batch if args.batch else wing_tick).main(argv)
+    if args.extrapolation:
+        from airfoil_ros.tools.bench.extrapolation import main
+        return main(args.extrapolation)
     if args.table:
         from airfoil_ros.tools.bench.table import run_table_benchmarks
         run_table_benchmarks(repeats=args.repeats)

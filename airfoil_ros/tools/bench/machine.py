@@ -5,7 +5,8 @@
 ``bare_loop_figures`` runs the tick schedule of ``airfoil_ros.timing`` with no ROS
 and no work: the misses and lateness the machine alone causes, which a node's
 figures are read against. ``start_bare_loop`` runs it in another process beside a
-case. ``process_cpu_seconds``, ``child_pids`` and ``process_rss_bytes`` read /proc.
+case. ``process_cpu_seconds``, ``alive_cpu_seconds``, ``child_pids`` and ``process_rss_bytes``
+read /proc.
 """
 
 import json
@@ -61,12 +62,26 @@ def process_cpu_seconds(pid):
     return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
 
 
+def alive_cpu_seconds(pids):
+    """Return ``{pid: process_cpu_seconds(pid)}`` for those of ``pids`` still running."""
+    seconds = {}
+    for pid in pids:
+        try:
+            seconds[pid] = process_cpu_seconds(pid)
+        except FileNotFoundError:           # ended since it was listed
+            pass
+    return seconds
+
+
 def child_pids(pid):
     """Process ids of the children of ``pid`` (e.g. the MCAP writer process)."""
     children = []
     for task in os.listdir(f'/proc/{pid}/task'):
-        with open(f'/proc/{pid}/task/{task}/children') as stream:
-            children += [int(child) for child in stream.read().split()]
+        try:
+            with open(f'/proc/{pid}/task/{task}/children') as stream:
+                children += [int(child) for child in stream.read().split()]
+        except FileNotFoundError:           # a thread that ended since the listing
+            pass
     return children
 
 

@@ -21,7 +21,7 @@ import time
 
 from airfoil_ros.tools import processes
 from airfoil_ros.tools.bench.machine import (
-    bare_loop, child_pids, process_cpu_seconds, process_rss_bytes,
+    alive_cpu_seconds, bare_loop, child_pids, process_cpu_seconds, process_rss_bytes,
 )
 from airfoil_ros.tools.processes import executable, stop_processes
 from diagnostic_msgs.msg import DiagnosticArray
@@ -89,20 +89,18 @@ def run_node(rate_hz, duration_s, extra_args=(), domain_id=None, warmup_s=2.0,
             executor.spin_once(timeout_sec=0.05)
         first = listener.snapshot()
         rss_start = process_rss_bytes(node.pid)
-        children = child_pids(node.pid)
+        children_start = alive_cpu_seconds(child_pids(node.pid))
         cpu_start, wall_start = process_cpu_seconds(node.pid), time.monotonic()
-        children_start = sum(process_cpu_seconds(child) for child in children)
         _spin_for(executor, duration_s)
         wall = time.monotonic() - wall_start
         if node.poll() is not None:
             raise RuntimeError(f'airloads_node exited with {node.returncode} during the run: '
                                f'{node.stderr.read()[-2000:]}')
         cpu = (process_cpu_seconds(node.pid) - cpu_start) / wall
-        try:
-            children_cpu = (sum(process_cpu_seconds(child) for child in children)
-                            - children_start) / wall
-        except FileNotFoundError:      # a child (the MCAP writer) ended: no figure for it
-            children_cpu = math.nan
+        children_end = alive_cpu_seconds(children_start)
+        # A child (the MCAP writer) that ended during the run leaves no figure.
+        children_cpu = ((sum(children_end.values()) - sum(children_start.values())) / wall
+                        if children_end.keys() == children_start.keys() else math.nan)
         rss_end = process_rss_bytes(node.pid)
         _spin_for(executor, 1.2)                      # one more diagnostics message
         values = dict(listener.values or {})

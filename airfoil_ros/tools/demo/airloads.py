@@ -65,11 +65,19 @@ class _Summary(Node):
                 self.diagnostics = {kv.key: kv.value for kv in status.values}
 
 
+# The run is called spoiled by the machine (not a measure of the node's accuracy) when
+# more of its due ticks than this were missed, or more of its instants than this lay
+# past extrapolation_limit (held): a stalled or overloaded machine, not the model.
+SPOILED_MISSED_SHARE = 0.05
+SPOILED_HELD_SHARE = 0.001
+
 INPUTS = {                  # the node's defaults otherwise (config/airloads_node.yaml)
     'joint_states': (['-p', 'input_mode:=joint_states'], 'joint_states'),
     'stamped': (['-p', 'input_mode:=stamped'], 'stamped'),
     'topics': (['-p', 'input_mode:=topics'], 'topics'),
 }
+# The topic the node reads in each mode: one publisher (motion_node) in a demo's domain.
+INPUT_TOPICS = {'joint_states': 'joint_states', 'stamped': 'inputs', 'topics': 'alpha'}
 
 
 def run_demo(duration_s, mcap_path, print_line=print, inputs='joint_states'):
@@ -102,6 +110,7 @@ def run_demo(duration_s, mcap_path, print_line=print, inputs='joint_states'):
     print_line(f"{'t [s]':>6s} {'alpha [deg]':>11s} {'C_N':>8s} {'C_M':>8s} {'C_C':>8s} "
                f"{'C_D':>8s} {'msgs':>6s}")
     start = None
+    publishers = {}
     give_up = time.monotonic() + 30.0                # discovery and start-up
     next_line = 0.0
     try:
@@ -121,6 +130,9 @@ def run_demo(duration_s, mcap_path, print_line=print, inputs='joint_states'):
                            f"{math.degrees(loads['alpha']):11.3f} {loads['cn']:8.4f} "
                            f"{loads['cm']:8.4f} {loads['cc']:8.4f} {loads['cd']:8.4f} "
                            f'{summary.count:6d}')
+        # Who published on the demo's topics, while its nodes still run: one each.
+        publishers = {topic: summary.count_publishers(topic)
+                      for topic in ('airloads', INPUT_TOPICS[inputs])}
     except KeyboardInterrupt:
         pass
     finally:
@@ -131,14 +143,18 @@ def run_demo(duration_s, mcap_path, print_line=print, inputs='joint_states'):
         context.try_shutdown()
     values = summary.diagnostics
     if values:
-        print_line(f"node: {values.get('rate_hz_achieved')} Hz achieved, "
-                   f"{values.get('missed_ticks_total')} missed of "
-                   f"{values.get('ticks_total')} ticks, tick lateness p99 "
-                   f"{values.get('lateness_p99_us_total')} us, logger: {values.get('logger')}")
+        print_line(_node_line(values))
         if 'input_underruns' in values:
             print_line(_input_line(values))
     if summary.count == 0:
         print('demo: no airloads were received', file=sys.stderr)
+        return 1
+    foreign = {topic: count for topic, count in publishers.items() if count != 1}
+    if foreign:
+        print("airfoil-ros demo: the figures are not this run's: "
+              + ', '.join(f'{count} publishers on {topic}' for topic, count in foreign.items())
+              + f' in ROS domain {domain_id} (expected 1 each: another graph shares the domain; '
+              'unset ROS_DOMAIN_ID or choose another)', file=sys.stderr)
         return 1
     log_file, status = None, 0
     if mcap_path:
@@ -153,7 +169,46 @@ def run_demo(duration_s, mcap_path, print_line=print, inputs='joint_states'):
     _compare_with_offline(summary, fidelity.motion_values(motion_file, output=output,
                                                           time_origin_ns=origin_ns),
                           log_file, print_line, stopped_ns)
+    if values:
+        print_line(_verdict_line(values))
     return status
+
+
+def _count(values, key):
+    """Return the integer diagnostic ``key`` (0 when absent or not a number)."""
+    try:
+        return int(values.get(key, 0) or 0)
+    except ValueError:
+        return 0
+
+
+def _node_line(values):
+    """Return the node's tick figures: rate, ticks run and missed (share of due), lateness."""
+    run, missed = _count(values, 'ticks_total'), _count(values, 'missed_ticks_total')
+    due = run + missed
+    share = 100.0 * missed / due if due else float('nan')
+    return (f"node: {values.get('rate_hz_achieved')} Hz achieved, {run} ticks run, "
+            f'{missed} missed ({share:.1f} % of {due} due), tick lateness p99 '
+            f"{values.get('lateness_p99_us_total')} us, logger: {values.get('logger')}")
+
+
+def _verdict_line(values):
+    """Return whether the machine kept up, so that the figures above measure the node."""
+    run, missed = _count(values, 'ticks_total'), _count(values, 'missed_ticks_total')
+    published = _count(values, 'published_total')
+    held = _count(values, 'input_extrapolated_beyond_limit')
+    problems = []
+    if run + missed and missed > SPOILED_MISSED_SHARE * (run + missed):
+        problems.append(f'{missed} of {run + missed} ticks missed '
+                        f'(more than {100 * SPOILED_MISSED_SHARE:g} %)')
+    if published and held > SPOILED_HELD_SHARE * published:
+        problems.append(f'{held} of {published} instants held past extrapolation_limit '
+                        f'(more than {100 * SPOILED_HELD_SHARE:g} %: the inputs stalled)')
+    if not problems:
+        return "verdict: ok, the machine kept up (the figures above are the node's)"
+    return ('verdict: WARNING, the machine could not keep up: ' + '; '.join(problems)
+            + ". The figures above are not the node's accuracy: run again on a quieter "
+            'machine.')
 
 
 def _input_line(values):
@@ -163,9 +218,10 @@ def _input_line(values):
     on_time = 100.0 * (published - late) / published if published else float('nan')
     return (f'inputs: {on_time:.1f} % of {published} loads on time, '
             f"{values.get('input_underruns')} underruns, "
-            f"{values.get('input_extrapolated', 'n/a')} instants extrapolated (up to "
-            f"{values.get('extrapolation_max_ms', 'n/a')} ms past the newest sample, "
-            f"{values.get('input_extrapolated_beyond_limit', 'n/a')} past the limit), "
+            f"{values.get('input_extrapolated', 'n/a')} instants past the newest sample "
+            f"({values.get('input_extrapolated_beyond_limit', 'n/a')} of them held beyond "
+            'extrapolation_limit, the others extrapolated; furthest '
+            f"{values.get('extrapolation_max_ms', 'n/a')} ms), "
             f"{values.get('corrections', 'n/a')} corrections; sample latency p50 "
             f"{values.get('input_latency_p50_ms_total')} ms, p99 "
             f"{values.get('input_latency_p99_ms_total')} ms, p99.9 "
