@@ -112,11 +112,17 @@ def test_simulate_sections_equals_simulate_of_each_section():
             np.testing.assert_allclose(loads.cm[:, index], want.cm, rtol=1e-13, atol=1e-15)
 
 
-def test_state_round_trip_and_reset():
+def _stepped_20(instants):
+    """Return a BatchModel of unequal sections stepped 20 times, and ``instants`` inputs."""
     batch = BatchModel(unequal_params(), DT)
-    alpha, q, mach = section_inputs(30)
+    alpha, q, mach = section_inputs(instants)
     for step in range(20):
         batch.step(alpha[step], q[step], mach[step])
+    return batch, alpha, q, mach
+
+
+def test_state_round_trip_and_reset():
+    batch, alpha, q, mach = _stepped_20(30)
     saved = batch.state
     ahead = [batch.step(alpha[step], q[step], mach[step]) for step in range(20, 30)]
     batch.state = saved
@@ -131,10 +137,7 @@ def test_state_round_trip_and_reset():
 
 def test_a_state_given_as_lags_restores_to_rounding():
     """A BatchState built from z (not taken from a model) continues as the model it came from."""
-    batch = BatchModel(unequal_params(), DT)
-    alpha, q, mach = section_inputs(40)
-    for step in range(20):
-        batch.step(alpha[step], q[step], mach[step])
+    batch, alpha, q, mach = _stepped_20(40)
     taken = batch.state
     given = BatchState(np.array(taken.z), np.array(taken.alpha), np.array(taken.q),
                        np.array(taken.mach))
