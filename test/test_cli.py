@@ -228,3 +228,14 @@ def test_bench_reaches_the_wing_benchmarks(capsys):
 def test_bench_extrapolation_names_a_missing_log(tmp_path, capsys):
     assert main(['bench', '--extrapolation', str(tmp_path / 'none.mcap')]) == 2
     assert 'none.mcap does not exist' in capsys.readouterr().err
+
+
+def test_calibrate_names_the_option_that_leaves_out_a_frame_beyond_the_table(tmp_path,
+                                                                             capsys):
+    frames = Path(__file__).resolve().parent.parent / 'data' / 'mcalister1982'
+    out = tmp_path / 'fit.yaml'
+    assert main(['calibrate', str(frames / 'frame_8019.csv'), '--out', str(out)]) == 2
+    error = capsys.readouterr().err
+    assert "frame_8019: Mach 0.035 lies outside the table's Mach range [0.25, 0.35]" in error
+    assert '--mach-window 0.25 0.35' in error
+    assert not out.exists()

@@ -258,6 +258,13 @@ def calibrate(args):
                                      <= args.mach_window[1]):
             skipped.append(frame.name)
             continue
+        table_low, table_high = table_params.table.mach_range
+        if not args.mach_window and not table_low <= low <= high <= table_high:
+            raise cal.CalibrationError(
+                f'{frame.name}: Mach {low:g}' + (f'-{high:g}' if high > low else '')
+                + f" lies outside the table's Mach range "
+                f'[{table_low:g}, {table_high:g}]: leave such frames out with --mach-window '
+                f'{table_low:g} {table_high:g}, or give a --table that covers them')
         frames.append(frame)
     if skipped:
         print(f'{len(skipped)} frames outside Mach {args.mach_window[0]:g}-'
