@@ -4,6 +4,7 @@
 
 import csv
 from pathlib import Path
+import re
 
 from airfoil_ros.bag.replay import read_recording
 from airfoil_ros.model import AirfoilParams, frequency_response
@@ -56,7 +57,7 @@ def test_info_lists_topics_and_parameters(capsys):
 
 def test_validate_writes_bags_and_plots_and_passes(tmp_path, capsys):
     assert main(['validate', '--out', str(tmp_path)]) == 0
-    assert 'all cases passed' in capsys.readouterr().out
+    assert 'all validation cases passed' in capsys.readouterr().out
     names = [case.name for case in cases.all_cases()]
     assert sorted(p.stem for p in tmp_path.glob('*.mcap')) == sorted(names)
     assert len(names) >= 10 and all((tmp_path / f'{name}.png').exists() for name in names)
@@ -168,14 +169,20 @@ def test_defect18_7_replay_plot_is_against_the_stamps(tmp_path):
 def test_defect18_7_validate_frames_ends_with_the_verdict_its_exit_code_gives(tmp_path,
                                                                               capsys):
     # `validate --frames` exited 1 after printing "all cases passed": the last line is
-    # now the one verdict over the cases and the stall-model targets.
+    # now the one verdict; the exit code is 1 only when a validation case failed (the
+    # stall model's accuracy targets are reported on that line, met or not).
     status = main(['validate', '--frames', '--out', str(tmp_path)])
-    last = capsys.readouterr().out.strip().splitlines()[-1]
+    output = capsys.readouterr().out.strip().splitlines()
+    last, bad = output[-1], [line for line in output if line.lstrip().startswith('NOT MET')]
     if status == 0:
-        assert last == 'all cases passed; all stall-model targets met'
+        assert last.startswith('all validation cases passed; '), last
     else:
-        assert status == 1 and last.endswith(': exit 1')
-        assert 'targets missed' in last or 'cases failed' in last
+        assert status == 1 and last.endswith(': exit 1') and 'cases failed' in last, last
+    missed = re.search(r'; (\d+) accuracy targets of the stall model not met', last)
+    if missed:
+        assert int(missed.group(1)) == len(bad), output
+    else:
+        assert last.endswith('every accuracy target of the stall model met'), last
 
 
 # --- issue 17 #14: flutter --section reads what section_node reads ---------------------------

@@ -120,7 +120,8 @@ def build_parser():
     sub.add_argument('--out', default='validation', help='folder for the bags and plots')
     sub.add_argument('--frames', action='store_true',
                      help='also compare both models with the NASA oscillating-airfoil frames '
-                          '(McAlister 1982): loops, rms table, issue 9 targets')
+                          "(McAlister 1982): loops, rms table, the stall model's accuracy "
+                          'targets (reported; exit 1 only when a validation case fails)')
     sub.set_defaults(run='airfoil_ros.tools.validate.command:validate')
 
     from airfoil_ros.tools.calibrate import add_parser as add_calibrate_parser

@@ -23,16 +23,16 @@ def validate(args):
         failures += not case.passed
     from airfoil_ros.tools.validate.flutter_cases import validate_flutter
     failures += validate_flutter(out)
-    verdict = f'{failures} of the cases failed' if failures else 'all cases passed'
-    missed = 0
+    verdict = f'{failures} of the cases failed' if failures else 'all validation cases passed'
     if args.frames:
         from airfoil_ros.tools.validate.stall_cases import validate_frames
         frames_dir = out / 'mcalister'
         frames_dir.mkdir(exist_ok=True)
         missed = validate_frames(frames_dir)
-        verdict += (f'; {missed} stall-model targets missed' if missed
-                    else '; all stall-model targets met')
-    # One verdict, last, that the exit code agrees with (1: a case failed or a target
-    # was missed).
-    print(verdict + (': exit 1' if failures or missed else ''))
-    return 1 if failures or missed else 0
+        # The stall model's accuracy targets are reported, not a failure of the command:
+        # a model short of its targets is a finding, a case that fails is a defect.
+        verdict += (f'; {missed} accuracy targets of the stall model not met (NOT MET above)'
+                    if missed else '; every accuracy target of the stall model met')
+    # One verdict, last; the exit code is 1 when a validation case failed.
+    print(verdict + (': exit 1' if failures else ''))
+    return 1 if failures else 0

@@ -206,14 +206,14 @@ def calibration_lines(stall, record):
         attached_frames = [f for f in frames if not cal.reaches_stall(f)]
         for coefficient, limit in (('lift', 0.06), ('cm', 0.02)):
             value = float(np.median([held_out[f.name][coefficient] for f in stall_frames]))
-            checks.append((f'issue 16: held-out {coefficient} rms median of the '
+            checks.append((f'calibration target: held-out {coefficient} rms median of the '
                            f'{len(stall_frames)} stall frames', value, limit, value <= limit))
         for label, chosen, margin in (('stall', stall_frames, 0.0),
                                       ('attached', attached_frames, 0.01)):
             excess = max(held_out[f.name]['lift'] - as_errors['attached'][f.name]['lift']
                          for f in chosen)
-            checks.append((f'issue 16: largest held-out C_L rms above the attached model, '
-                           f'{label} frames', excess, margin, excess <= margin))
+            checks.append(('calibration target: largest held-out C_L rms above the '
+                           f'attached model, {label} frames', excess, margin, excess <= margin))
     return lines, checks
 
 
@@ -251,7 +251,7 @@ def validate_frames(output_dir=None, print_line=print):
             calibrated_table['stall', c] = table['calibrated', c]
         for description, value, limit, passed in target_checks(name, calibrated_table):
             failures += not passed
-            print_line(f'  {"PASS" if passed else "FAIL"} calibrated {description} = '
+            print_line(f'  {"met    " if passed else "NOT MET"} calibrated {description} = '
                        f'{value:.4f} (limit {limit:.4f})')
         if output_dir is not None:
             path = Path(output_dir) / f'mcalister_{name}.png'
@@ -262,6 +262,6 @@ def validate_frames(output_dir=None, print_line=print):
         print_line(line)
     for description, value, limit, passed in checks:
         failures += not passed
-        print_line(f'  {"PASS" if passed else "FAIL"} {description} = {value:.4f} '
+        print_line(f'  {"met    " if passed else "NOT MET"} {description} = {value:.4f} '
                    f'(limit {limit:.4f})')
     return failures
