@@ -24,14 +24,11 @@ from scipy.integrate import solve_ivp
 CHORD, SOUND = 0.61, 340.0
 NACA = stall_cases.naca0012_table()
 STALL = StallParams(NACA)
-# The refinements (S20)-(S28) switched on, with large delays.
-REFINEMENTS = ('reattach_delay_deg', 'onset_delay_deg', 'rate_saturation', 'cn1_shift',
-               'onset_rate_saturation', 'onset_release', 'chord_offset', 'moment_k1_shift',
-               'moment_k2_shift', 'onset_deceleration', 'onset_break')
+# The refinements (S20), (S21), (S26) switched on, with large delays.
+REFINEMENTS = ('reattach_delay_deg', 'onset_delay_deg', 'rate_saturation', 'moment_k1_shift',
+               'moment_k2_shift')
 REFINED = StallParams(NACA, reattach_delay_deg=4.0, onset_delay_deg=3.0, rate_saturation=0.02,
-                      cn1_shift=0.05, onset_rate_saturation=0.006, onset_release=0.5,
-                      chord_offset=0.2, moment_k1_shift=0.05, moment_k2_shift=-0.04,
-                      onset_deceleration=800.0, onset_break=0.2)
+                      moment_k1_shift=0.05, moment_k2_shift=-0.04)
 PARAMS = AirfoilParams(chord=CHORD, speed_of_sound=SOUND)
 
 
@@ -291,92 +288,6 @@ def test_moment_reattachment_is_delayed_while_pitching_down():
     assert np.all(with_delay <= without + 1e-12) and np.max(without - with_delay) > 0.1
 
 
-def test_onset_delay_has_its_own_saturation_and_is_released_after_the_vortex():
-    # (S23): moving away from alpha0, f' is the table's f at alpha_f - onset_delay
-    # min(|r| / r0_s, 1); (S24): once the vortex has left (tau_v >= T_vl) a fraction
-    # onset_release of that delay is released.
-    p = NACA.polars[0]
-    model = StallModel(PARAMS, REFINED, 1e-4)
-    model.step(math.radians(18.0), 0.0, 0.3)           # stalled from the start: tau_v = T_vl
-    q = 0.004                                          # r = 0.002: a third of r0_s = 0.006
-    delay = math.radians(REFINED.onset_delay_deg) * (0.5 * q / 0.006)
-    for vortex_gone in (True, False):
-        if not vortex_gone:
-            model.state = model.state._replace(tau_v=0.0)   # a vortex just shed
-        model.step(math.radians(18.01), q, 0.3)
-        state = model.state
-        assert (state.tau_v >= REFINED.t_vl) == vortex_gone
-        alpha_f = state.cn_prime / p.cn_alpha + p.alpha0
-        shift = delay * (1.0 - REFINED.onset_release if vortex_gone else 1.0)
-        assert model._drives[1] == pytest.approx(float(np.interp(alpha_f - shift, p.alpha, p.f)),
-                                                 abs=1e-12)
-    # r0_s = 0 takes the reattachment's r0 (S23 off), release 0 keeps the delay (S24 off)
-    t, alpha, q, mach = pitching(12, 10, 0.1, 0.3)
-    same = replace(REFINED, onset_rate_saturation=REFINED.rate_saturation, onset_release=0.0)
-    off = replace(REFINED, onset_rate_saturation=0.0, onset_release=0.0)
-    for a, b in zip(simulate_stall(PARAMS, same, t, alpha, q, mach),
-                    simulate_stall(PARAMS, off, t, alpha, q, mach)):
-        np.testing.assert_array_equal(a, b)
-    changed = simulate_stall(PARAMS, REFINED, t, alpha, q, mach)
-    assert np.max(np.abs(changed.cn - simulate_stall(PARAMS, off, t, alpha, q, mach).cn)) > 0.05
-
-
-def test_onset_delay_is_released_by_the_pitch_deceleration():
-    # (S27): the onset delay times max(0, 1 - kappa d), d the reduced pitch deceleration
-    # -sgn(q) dr/dS read from the attached q lag z4. For alpha = mean + A sin(phi), phi = k S:
-    # r = k A cos(phi), so d = k^2 A sin(phi) where |r| decreases (0 < phi < 90 deg), else 0.
-    k, amplitude, mach = 0.1, math.radians(5.0), 0.3
-    t, alpha, q, _ = pitching(12, 5, k, mach, cycles=2, per_cycle=2000)
-    model = StallModel(PARAMS, REFINED, t[1] - t[0])
-    z_q = np.array([(model.step(a, b, mach), model.state.z[3])[1] for a, b in zip(alpha, q)])
-    release = stall_module._onset_release(REFINED, PARAMS, z_q, q, mach)
-    phase = np.mod(2 * k * mach * SOUND / CHORD * t, 2 * math.pi)
-    slowing = np.sin(phase) * np.cos(phase) > 0.0          # |cos(phi)| decreasing
-    expected = 1.0 - REFINED.onset_deceleration * k * k * amplitude * np.where(
-        slowing, np.abs(np.sin(phase)), 0.0)
-    late = t > t[-1] / 2                                   # the lags have forgotten the start
-    # z4 lags q by K_q T_I (about 0.7 semichords here, 1/9 of a cycle's radian): the
-    # first-order reading of dq/dt is off by about that phase (0.034 measured: 0.05 here).
-    assert np.max(np.abs(release - expected)[late]) < 0.05
-    assert release.min() < 0.4 and np.all(release[late & ~slowing] == 1.0)
-    floats = [stall_module._onset_release_float(REFINED, PARAMS, a, b, mach)
-              for a, b in zip(z_q, q)]
-    np.testing.assert_allclose(floats, release, rtol=0, atol=1e-12)
-    # kappa = 0 is off; the release changes the stalled loads
-    t, alpha, q, mach = pitching(12, 10, 0.1, 0.3)
-    off = replace(REFINED, onset_deceleration=0.0)
-    assert stall_module._onset_release(off, PARAMS, z_q, q[:z_q.size], mach) == 1.0
-    changed = simulate_stall(PARAMS, REFINED, t, alpha, q, mach).cn
-    assert np.max(np.abs(changed - simulate_stall(PARAMS, off, t, alpha, q, mach).cn)) > 0.05
-
-
-@pytest.mark.parametrize('alpha_deg', (10.0, 12.5, 14.0, 16.0))
-def test_onset_delay_acts_only_past_the_tables_break(alpha_deg):
-    # (S28): moving away from alpha0, f' = min(f(alpha_f - delay), max(f(alpha_f), 1 - b)):
-    # where the table's f is above 1 - b it is f' unshifted, below it the delayed f capped at
-    # 1 - b; moving toward alpha0 the reattachment delay is unchanged.
-    p = NACA.polars[0]
-    polar = NACA.at_mach(0.3)
-    alpha_f, q = math.radians(alpha_deg), 0.05          # r = 0.025: the delays saturated
-    f_static = float(np.interp(alpha_f, p.alpha, p.f))
-    delayed = float(np.interp(alpha_f - math.radians(REFINED.onset_delay_deg), p.alpha, p.f))
-    without = replace(REFINED, onset_break=0.0)
-    for sign, expected in ((1.0, min(delayed, max(f_static, 1.0 - REFINED.onset_break))),
-                           (-1.0, stall_module._separation_input_float(
-                               without, polar, alpha_f, alpha_f, -q, 0.0)[0])):
-        f_prime = stall_module._separation_input_float(REFINED, polar, alpha_f, alpha_f,
-                                                       sign * q, 0.0)[0]
-        assert f_prime == pytest.approx(expected, abs=1e-12)
-        arrays = stall_module._separation_input(REFINED, NACA, np.array([alpha_f]),
-                                                np.array([alpha_f]), np.array([sign * q]),
-                                                p.alpha0, 0.3, np.array([0.0]))[0]
-        assert arrays[0] == pytest.approx(f_prime, abs=1e-12)
-        if sign > 0.0 and f_static > 1.0 - REFINED.onset_break:
-            assert f_prime == pytest.approx(f_static, abs=1e-12)     # above the break
-        elif sign > 0.0:
-            assert f_prime > f_static + 0.01                          # delayed past it
-
-
 def test_vortex_lift_follows_the_increments_of_the_lost_lift_after_onset():
     # [LB eq. 26], [OF Eqn 1.47]: C_N^v is fed by the *increments* of C_V = C_N^C (1 - K_N),
     # so over the first semichord after onset it holds most of the C_V gained (between no
@@ -482,12 +393,9 @@ def test_mach_outside_the_table_is_rejected_and_the_state_kept():
     ({'delta_alpha1_deg': -1.0}, r'delta_alpha1_deg = -1\.0 must be a finite number >= 0'),
     ({'reattach_delay_deg': -0.5}, r'reattach_delay_deg = -0\.5 must be a finite number >= 0'),
     ({'rate_saturation': 0.0}, r'rate_saturation = 0\.0 must be a finite number > 0'),
-    ({'cn1_shift': float('inf')}, r'cn1_shift = inf must be a finite number'),
-    ({'onset_rate_saturation': -0.01},
-     r'onset_rate_saturation = -0\.01 must be a finite number >= 0'),
-    ({'onset_release': 1.5}, r'onset_release = 1\.5 must lie in \[0, 1\]'),
+    ({'moment_k1_shift': float('inf')}, r'moment_k1_shift = inf must be a finite number'),
 ], ids=('negative', 'nan', 'text', 'negative-delay', 'negative-rate-delay', 'zero-saturation',
-        'infinite-shift', 'negative-onset-saturation', 'release-above-1'))
+        'infinite-shift'))
 def test_bad_stall_parameters_are_rejected(changes, message):
     with pytest.raises(ParameterError, match=message):
         StallParams(NACA, **changes)
@@ -501,8 +409,42 @@ def test_stall_params_round_trip_exactly_and_older_logs_get_the_older_model():
     assert again.table.to_dict() == REFINED.table.to_dict()
     older = {k: v for k, v in STALL.to_dict().items() if k not in REFINEMENTS}
     before = StallParams.from_dict(older)
-    assert before.rate_delays is None and before.cn1_shift == 0.0     # the model before
-    assert before.onset_rate_saturation == before.onset_release == 0.0
+    assert before.rate_delays is None                                  # the model before
+    assert (before.moment_k1_shift, before.moment_k2_shift) == (0.0, 0.0)
+
+
+REMOVED = {'cn1_shift': 0.2, 'onset_rate_saturation': 0.006, 'onset_release': 0.5,
+           'chord_offset': 0.2, 'onset_deceleration': 800.0, 'onset_break': 0.2}
+
+
+def test_older_logs_naming_removed_refinements_at_zero_load_and_others_are_refused():
+    # A log written before (S22)-(S25), (S27), (S28) were removed names them all at 0:
+    # it loads and runs the same model; a nonzero one ran a model this code no longer has.
+    older = dict(REFINED.to_dict(), **dict.fromkeys(REMOVED, 0.0))
+    assert StallParams.from_dict(older).constants() == REFINED.constants()
+    for name, value in REMOVED.items():
+        with pytest.raises(ParameterError, match=rf'^{name} = {value}: this refinement was '
+                                                 r'removed \(measured, not kept: '
+                                                 r'doc/dynamic_stall\.md\)$'):
+            StallParams.from_dict(dict(older, **{name: value}))
+
+
+@pytest.mark.parametrize('name', sorted(REMOVED))
+def test_table_files_naming_removed_refinements_at_zero_load_and_others_are_refused(
+        tmp_path, name):
+    # The shipped table itself names cn1_shift, onset_rate_saturation, onset_release and
+    # chord_offset at 0 (written before their removal).
+    shipped = stall_cases.data_path('airfoils', 'naca0012.yaml', kind='config')
+    assert 'cn1_shift: 0.0' in shipped.read_text()
+    text = shipped.read_text().split('# --- written by airfoil-ros calibrate')[0]
+    off = tmp_path / 'off.yaml'
+    off.write_text(text + f'stall_constants: {{t_p: 2.5, {name}: 0}}\n')
+    assert load_stall_params(str(off)).constants() == StallParams(NACA, t_p=2.5).constants()
+    on = tmp_path / 'on.yaml'
+    on.write_text(text + f'stall_constants: {{t_p: 2.5, {name}: {REMOVED[name]}}}\n')
+    with pytest.raises(ParameterError, match=rf'on\.yaml: stall_constants: {name} = '
+                                             rf'{REMOVED[name]}: this refinement was removed'):
+        load_stall_params(str(on))
 
 
 def test_table_file_stall_constants_are_loaded(tmp_path):

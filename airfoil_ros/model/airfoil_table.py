@@ -55,10 +55,6 @@ the model; the same definitions as OpenFAST UnsteadyAero's airfoil inputs):
 - Residuals ``dC_N(a)``, ``dC_M(a)``: what the Kirchhoff forms above miss of the
   table (zero where f is not clipped and the fit is exact). The stall model adds
   them, so that in steady flow it returns the table itself.
-- Chord-force ratio ``rho(a) = (C_L sin a - (C_D - C_d0) cos a) / (C_N_alpha (a -
-  alpha0) a)``, the table's chord force over the attached one (1 where the
-  denominator vanishes): OpenFAST's ``Get_f_c_from_Lookup`` is ``(rho + 0.2)^2``
-  (with ``tan a`` for ``a``); the stall model's refinement (S25) reads it.
 """
 
 from array import array
@@ -171,8 +167,6 @@ class Polar:
         Centre-of-pressure fit [fraction of chord aft of c/4].
     dcn, dcm : ndarray
         Residuals of the Kirchhoff forms against the table [-].
-    chord_ratio : ndarray
-        The table's chord force over the attached model's, rho [-] (module docstring).
     alpha_deg : ndarray
         The angles as given [deg] (kept exactly, for ``to_dict``).
     linear_range_deg : (float, float)
@@ -202,7 +196,6 @@ class Polar:
     k2: float
     dcn: np.ndarray
     dcm: np.ndarray
-    chord_ratio: np.ndarray
     alpha_deg: np.ndarray
     linear_range_deg: Tuple[float, float]
     linear_rms: float
@@ -268,11 +261,9 @@ class Polar:
         kirchhoff = slope * (alpha - alpha0) * ((1.0 + np.sqrt(f)) / 2.0) ** 2
         dcn = cn - kirchhoff
         dcm = cm - (cm0 - cn * (basis @ np.array([k0, k1, k2])))
-        chord_ratio = _chord_ratio(alpha, cl * np.sin(alpha) - (cd - cd0) * np.cos(alpha),
-                                   slope * (alpha - alpha0) * alpha)
         return cls(mach, alpha, cl, cd, cm, cn, cc,
                    float(slope), float(alpha0), f, cn1, cn2, cd0, cm0, float(k0), float(k1),
-                   float(k2), dcn, dcm, chord_ratio, alpha_deg, (float(low), float(high)),
+                   float(k2), dcn, dcm, alpha_deg, (float(low), float(high)),
                    linear_rms, cl_alpha)
 
     def to_dict(self):
@@ -329,13 +320,6 @@ def separation_point(cn, cn_linear):
     return np.clip(np.where(root > 0.0, root * root, 0.0), 0.0, 1.0)
 
 
-def _chord_ratio(alpha, cc, cc_attached):
-    # rho = C_C / C_C^attached; 1 where the attached chord force vanishes (at alpha0 and
-    # 0, OpenFAST's fc_limit there).
-    zero = np.abs(cc_attached) <= 1e-12
-    return np.where(zero, 1.0, cc / np.where(zero, 1.0, cc_attached))
-
-
 def _linear_range(alpha_deg, cl, linear_range_deg, label):
     if linear_range_deg is not None:
         try:
@@ -382,7 +366,6 @@ class MachPolar:
     f: array
     dcn: array
     dcm: array
-    chord_ratio: array
     cn_alpha: float
     alpha0: float
     cn1: float
@@ -415,17 +398,6 @@ class MachPolar:
             return f[-1]
         i = bisect_right(grid, alpha)
         return f[i - 1] + (alpha - grid[i - 1]) / (grid[i] - grid[i - 1]) * (f[i] - f[i - 1])
-
-    def chord(self, alpha):
-        """Return the chord-force ratio rho at ``alpha`` [rad], held at the ends."""
-        grid, rho = self.alpha, self.chord_ratio
-        if alpha <= grid[0]:
-            return rho[0]
-        if alpha >= grid[-1]:
-            return rho[-1]
-        i = bisect_right(grid, alpha)
-        w = (alpha - grid[i - 1]) / (grid[i] - grid[i - 1])
-        return rho[i - 1] + w * (rho[i] - rho[i - 1])
 
 
 def _float_array(values):
@@ -739,7 +711,7 @@ class AirfoilTable:
         scalars = {name: getattr(a, name) + w * (getattr(b, name) - getattr(a, name))
                    if i != j else getattr(a, name) for name in _SCALARS}
         polar = MachPolar(float(mach), _float_array(grid), blend('f'),
-                          blend('dcn'), blend('dcm'), blend('chord_ratio'), **scalars)
+                          blend('dcn'), blend('dcm'), **scalars)
         self._cache_key, self._cache = mach, polar
         return polar
 

@@ -48,16 +48,10 @@ state at each step's start.
 Refinements fitted on NASA's frames (issue 16, off at their zero defaults): (S20)
 f' read at alpha_f shifted by pitch-rate delays of reattachment and separation, (S21)
 the critical C_N raised with the pitch rate. Both depend on the inputs (alpha, q) at
-the same instant only, so the chain and its exact steps are unchanged. Measured and not
-shipped (``doc/dynamic_stall.md``): (S22) a static shift of C_N1, (S23) the onset delay's
-own saturation rate, (S24) the onset delay released once the vortex has left (tau_v
-depends on C_N' only, so f' still precedes f'' in the chain), (S25) the chord force
-from the table's chord force at alpha_f ([OF]'s f_c, an output equation only), (S27) the
-onset delay released by the pitch deceleration (read from the attached q lag z4, a state,
-so f' still depends on the same instant only), (S28) the onset delay limited to the
-table's break (f below 1 - b). Shipped since it lowered the held-out errors: (S26) the
+the same instant only, so the chain and its exact steps are unchanged. (S26) the
 moment constants K1, K2 shifted in the unsteady moment only (an output equation; held
-angles still return the table).
+angles still return the table). The refinements measured and not kept, (S22)-(S25),
+(S27), (S28), are removed (``REMOVED_CONSTANTS``; ``doc/dynamic_stall.md``).
 """
 
 from dataclasses import dataclass, fields
@@ -76,19 +70,22 @@ from airfoil_ros.model.lags import (
 )
 import numpy as np
 
-__all__ = ['CONSTANT_NAMES', 'STALL_FIELDS', 'STALL_STATE_NAMES', 'StallModel', 'StallParams',
-           'StallState', 'build_model', 'load_stall_params', 'simulate_stall']
+__all__ = ['CONSTANT_NAMES', 'REMOVED_CONSTANTS', 'STALL_FIELDS', 'STALL_STATE_NAMES',
+           'StallModel', 'StallParams', 'StallState', 'build_model', 'load_stall_params',
+           'simulate_stall']
 
 # The constants of ``StallParams`` (every field but the table), in order; those that
 # may be 0 (the others must be > 0).
 CONSTANT_NAMES = ('t_p', 't_f', 't_v', 't_vl', 'x_cp_vortex', 'delta_alpha1_deg',
-                  'reattach_delay_deg', 'onset_delay_deg', 'rate_saturation', 'cn1_shift',
-                  'onset_rate_saturation', 'onset_release', 'chord_offset',
-                  'moment_k1_shift', 'moment_k2_shift', 'onset_deceleration', 'onset_break')
-NONNEGATIVE_CONSTANTS = ('delta_alpha1_deg', 'reattach_delay_deg', 'onset_delay_deg',
-                         'onset_rate_saturation', 'onset_release', 'chord_offset',
-                         'onset_deceleration', 'onset_break')
-SIGNED_CONSTANTS = ('cn1_shift', 'moment_k1_shift', 'moment_k2_shift')
+                  'reattach_delay_deg', 'onset_delay_deg', 'rate_saturation',
+                  'moment_k1_shift', 'moment_k2_shift')
+NONNEGATIVE_CONSTANTS = ('delta_alpha1_deg', 'reattach_delay_deg', 'onset_delay_deg')
+SIGNED_CONSTANTS = ('moment_k1_shift', 'moment_k2_shift')
+# Constants of refinements measured and not kept, (S22)-(S25), (S27), (S28) of
+# ``doc/dynamic_stall.md``, with the value that switched each off. Older table files and
+# logs name them: at that value they are accepted and ignored, any other is refused.
+REMOVED_CONSTANTS = {'cn1_shift': 0.0, 'onset_rate_saturation': 0.0, 'onset_release': 0.0,
+                     'chord_offset': 0.0, 'onset_deceleration': 0.0, 'onset_break': 0.0}
 STALL_STATE_NAMES = ('cn_prime', 'f_lagged', 'cn_vortex', 'tau_v', 'f_moment')
 # The stall states a node publishes beside the loads (``StallModel.extra_values``).
 STALL_FIELDS = ('f_lagged', 'cn_vortex')
@@ -133,38 +130,12 @@ class StallParams:
     rate_saturation : float
         Reduced pitch rate r0 > 0 at which both delays of (S20) reach their full value
         [-]; 0.01 (the r0 of Sheng et al.'s onset criterion as others quote it).
-    cn1_shift : float
-        Static shift of the critical normal force (S22) [-], any sign: onset where
-        C_N' > C_N1 + cn1_shift (C_N' < C_N2 - cn1_shift); 0: the table's C_N1.
-    onset_rate_saturation : float
-        Reduced pitch rate r0_s >= 0 at which the onset (separation) delay of (S20) and
-        the onset margin of (S21) reach their full value [-] (S23, a refinement); 0: the
-        same ``rate_saturation`` as the reattachment delay.
-    onset_release : float
-        Fraction in [0, 1] of the onset delay of (S20) released once the vortex has left
-        the chord (tau_v >= T_vl) (S24, a refinement; 0: off): the separation point then
-        reads the table's f at ``alpha_f - (1 - onset_release) * delay``.
-    chord_offset : float
-        Offset G >= 0 of the chord force's separation point (S25, a refinement; 0: off,
-        the chord force of (S13)): ``C_C = C_N^C alpha_E (sqrt(f_C) - G)`` with
-        ``sqrt(f_C) = clip(rho(alpha_f) + G, 0, 1 + G)``, rho the table's chord-force ratio
-        (``airfoil_table``); OpenFAST's ``Gonzalez_factor`` is 0.2.
     moment_k1_shift, moment_k2_shift : float
         Shifts dK1, dK2 of the table's moment constants K1, K2 in the unsteady moment
         only (S26, a refinement; 0: off; any sign): C_M gains
         ``-C_N^m g(f_m) + C_N^s g(f(alpha_f))``, ``g(f) = dK1 (1 - f) + dK2 sin(pi f^2)``,
         ``C_N^s = C_N' K(f(alpha_f)) + dC_N`` the static normal force at alpha_f, so held
         angles still return the table (the static part of the moment stays the table's).
-    onset_deceleration : float
-        kappa >= 0 [semichords] (S27, a refinement; 0: off): the onset delay of (S20) and
-        the onset margin of (S21) are multiplied by ``max(0, 1 - kappa d)``, d >= 0 the
-        reduced pitch deceleration ``-sgn(q) dr/dS`` as the attached model's q lag sees it,
-        ``dr/dS = (q - z4) / (2 w K_q T_I)`` (``_onset_release``).
-    onset_break : float
-        b in [0, 1] (S28, a refinement; 0: off): the onset delay of (S20) acts only below
-        the table's f = 1 - b, ``f' = min(f(alpha_f - delay), max(f(alpha_f), 1 - b))``:
-        the gradual trailing-edge separation above it stays the table's, the break is
-        delayed.
     The factors on T_f and T_v (S18) are OpenFAST's (``T_F_FACTORS``, ``T_V_FACTORS``).
     """
 
@@ -178,14 +149,8 @@ class StallParams:
     reattach_delay_deg: float = 0.0
     onset_delay_deg: float = 0.0
     rate_saturation: float = 0.01
-    cn1_shift: float = 0.0
-    onset_rate_saturation: float = 0.0
-    onset_release: float = 0.0
-    chord_offset: float = 0.0
     moment_k1_shift: float = 0.0
     moment_k2_shift: float = 0.0
-    onset_deceleration: float = 0.0
-    onset_break: float = 0.0
 
     def __post_init__(self):
         if not isinstance(self.table, AirfoilTable):
@@ -203,16 +168,11 @@ class StallParams:
             elif not (math.isfinite(value) and value > 0.0):
                 raise ParameterError(f'{name} = {value} must be a finite number > 0')
             object.__setattr__(self, name, float(value))
-        for name in ('onset_release', 'onset_break'):
-            if getattr(self, name) > 1.0:
-                raise ParameterError(f'{name} = {getattr(self, name)} must lie in [0, 1]')
         # Derived values, computed once (the stepper reads them every step).
         delays = (None if self.reattach_delay_deg == 0.0 and self.onset_delay_deg == 0.0
                   else (math.radians(self.reattach_delay_deg),
                         math.radians(self.onset_delay_deg)))
-        object.__setattr__(self, '_derived', (math.radians(self.delta_alpha1_deg), delays,
-                                              self.onset_rate_saturation
-                                              or self.rate_saturation))
+        object.__setattr__(self, '_derived', (math.radians(self.delta_alpha1_deg), delays))
 
     @property
     def delta_alpha1(self):
@@ -223,11 +183,6 @@ class StallParams:
     def rate_delays(self):
         """Return (reattachment, onset) delays of (S20) [rad], or None when both are 0."""
         return self._derived[1]
-
-    @property
-    def onset_saturation(self):
-        """Return r0 of the onset delay and margin (S23): its own, or ``rate_saturation``."""
-        return self._derived[2]
 
     def constants(self):
         """Return {name: value} of the constants (everything but the table)."""
@@ -245,10 +200,24 @@ class StallParams:
 
     @classmethod
     def from_dict(cls, values):
-        """Inverse of ``to_dict``."""
-        values = dict(values)
+        """Inverse of ``to_dict``; an older log's removed constants at 0 are dropped."""
+        values = _without_removed(values)
         values['table'] = AirfoilTable.from_dict(values['table'])
         return cls(**values)
+
+
+def _without_removed(constants, where=''):
+    """Return a copy of the mapping ``constants`` without its ``REMOVED_CONSTANTS``.
+
+    A removed constant at its off value is dropped (the model without it is the same);
+    any other value raises ParameterError naming it (prefixed by ``where``, e.g. a path).
+    """
+    values = dict(constants)
+    for name, off in REMOVED_CONSTANTS.items():
+        if name in values and values.pop(name) != off:
+            raise ParameterError(f'{where}{name} = {constants[name]}: this refinement was '
+                                 'removed (measured, not kept: doc/dynamic_stall.md)')
+    return values
 
 
 @lru_cache(maxsize=8)
@@ -268,6 +237,7 @@ def load_stall_params(path):
         if not isinstance(constants, dict):
             raise ParameterError(f'{path}: stall_constants must be a mapping of names to '
                                  'numbers')
+        constants = _without_removed(constants, f'{path}: stall_constants: ')
         unknown = sorted(set(constants) - set(CONSTANT_NAMES))
         if unknown:
             raise ParameterError(f'{path}: stall_constants has unknown names '
@@ -307,64 +277,25 @@ def _stalled(cn_prime, polar, margin=0.0):
     return cn_prime > polar.cn1 + margin or cn_prime < polar.cn2 - margin
 
 
-def _onset_margin(stall, cn_alpha, alpha0, alpha, q, release=1.0):
-    """(S21), (S22): the onset margin, cn1_shift plus C_N_alpha times the onset delay.
-
-    The delay counts while moving away from alpha0 only, times ``release`` (S27).
+def _onset_margin(stall, cn_alpha, alpha0, alpha, q):
+    """(S21): the onset margin, C_N_alpha times the onset delay while moving away from alpha0.
 
     Arrays alpha, q (``cn_alpha``, ``alpha0`` arrays or floats); floats: the stepper's
     ``_onset_margin_float``.
     """
     delays = stall.rate_delays
     if delays is None or delays[1] == 0.0:
-        return stall.cn1_shift                                                 # (S22)
-    amount = cn_alpha * delays[1] * np.minimum(abs(q) * (0.5 / stall.onset_saturation),
-                                               1.0) * release                   # (S27)
-    return stall.cn1_shift + np.where(q * (alpha - alpha0) > 0.0, amount, 0.0)
+        return 0.0
+    amount = cn_alpha * delays[1] * np.minimum(abs(q) * (0.5 / stall.rate_saturation), 1.0)
+    return np.where(q * (alpha - alpha0) > 0.0, amount, 0.0)
 
 
-def _onset_margin_float(stall, polar, alpha, q, release=1.0):
+def _onset_margin_float(stall, polar, alpha, q):
     """(S21) ``_onset_margin`` for floats (the stepper)."""
     delays = stall.rate_delays
     if delays is None or delays[1] == 0.0 or not q * (alpha - polar.alpha0) > 0.0:
-        return stall.cn1_shift                                                 # (S22)
-    return stall.cn1_shift + polar.cn_alpha * delays[1] * min(
-        abs(q) * (0.5 / stall.onset_saturation), 1.0) * release              # (S27)
-
-
-def _deceleration_scale(params, mach):
-    """(S27) 1 / (2 w K_q T_I) = ((1 - M) + 2 pi beta M^2 s) / (4 M kr): dr/dS per (q - z4).
-
-    z4 lags q with K_q T_I (``attached.decay_rates``), so ``q - z4`` is K_q T_I dq/dt to
-    first order, and ``dr/dS = (dq/dt) / (2 w)``. Floats or arrays.
-    """
-    p = params
-    m2 = mach * mach
-    s = p.a1 * p.b1 + p.a2 * p.b2
-    return ((1.0 - mach) + 2.0 * math.pi * (1.0 - m2) ** 0.5 * m2 * s) / (4.0 * mach * p.kr)
-
-
-def _onset_release(stall, params, z_q, q, mach):
-    """(S27) the onset delay's factor ``max(0, 1 - kappa d)`` over samples (arrays).
-
-    d = max(-sgn(q) dr/dS, 0) is the reduced pitch deceleration (|r| decreasing), read from
-    the attached model's q lag z4 at the same instant (so a state restores it exactly).
-    """
-    if not stall.onset_deceleration:
-        return 1.0
-    deceleration = np.maximum(np.sign(q) * (z_q - q), 0.0) * _deceleration_scale(params, mach)
-    return np.maximum(1.0 - stall.onset_deceleration * deceleration, 0.0)
-
-
-def _onset_release_float(stall, params, z_q, q, mach):
-    """(S27) ``_onset_release`` for floats (the stepper)."""
-    if not stall.onset_deceleration:
-        return 1.0
-    slowing = (z_q - q) if q > 0.0 else (q - z_q) if q < 0.0 else 0.0
-    if slowing <= 0.0:
-        return 1.0
-    return max(1.0 - stall.onset_deceleration * slowing * _deceleration_scale(params, mach),
-               0.0)
+        return 0.0
+    return polar.cn_alpha * delays[1] * min(abs(q) * (0.5 / stall.rate_saturation), 1.0)
 
 
 def _circulatory(params, z, polar):
@@ -426,7 +357,7 @@ def _moment_drive(stall, alpha, q, alpha0, f_lagged, f_static, table, mach):
     return drive
 
 
-def _separation_input_float(stall, polar, alpha_f, alpha, q, tau_v, release=1.0):
+def _separation_input_float(stall, polar, alpha_f, alpha, q):
     """(S5), (S20): (f', dC_N, dC_M, f) at one instant; ``_separation_input`` for floats."""
     f_static, dcn, dcm = polar.static(alpha_f)
     delays = stall.rate_delays
@@ -436,27 +367,18 @@ def _separation_input_float(stall, polar, alpha_f, alpha, q, tau_v, release=1.0)
     if moving < 0.0:
         amount = delays[0] * min(abs(q) * (0.5 / stall.rate_saturation), 1.0)
     else:
-        amount = -delays[1] * min(abs(q) * (0.5 / stall.onset_saturation), 1.0) \
-            * release                                                          # (S23), (S27)
-        if tau_v >= stall.t_vl:
-            amount *= 1.0 - stall.onset_release                                # (S24)
+        amount = -delays[1] * min(abs(q) * (0.5 / stall.rate_saturation), 1.0)
     shifted = alpha_f + (amount if alpha - polar.alpha0 >= 0.0 else -amount)
-    f_prime = polar.separation(shifted)
-    if moving > 0.0 and stall.onset_break:                                     # (S28)
-        f_prime = min(f_prime, max(f_static, 1.0 - stall.onset_break))
-    return f_prime, dcn, dcm, f_static
+    return polar.separation(shifted), dcn, dcm, f_static
 
 
-def _separation_input(stall, table, alpha_f, alpha, q, alpha0, mach, tau_v, release=1.0):
+def _separation_input(stall, table, alpha_f, alpha, q, alpha0, mach):
     """(S5), (S20): f' = f(alpha_f +- the pitch-rate delay), and (dC_N, dC_M, f) at alpha_f.
 
     Moving toward alpha0 (q (alpha - alpha0) < 0) f' is read at alpha_f moved away from
     alpha0 by the reattachment delay, moving away at alpha_f moved toward alpha0 by the
-    onset delay, each times ``min(|r| / r0, 1)`` (S23: the onset's own r0), the onset
-    delay reduced by ``onset_release`` where the vortex has left (tau_v >= T_vl, S24) and
-    multiplied by ``release`` (S27);
-    the residuals stay at alpha_f, so held angles (q = 0) still return the table.
-    Arrays (``alpha0``, ``mach`` arrays or floats).
+    onset delay, each times ``min(|r| / r0, 1)``; the residuals stay at alpha_f, so held
+    angles (q = 0) still return the table. Arrays (``alpha0``, ``mach`` arrays or floats).
     """
     f_static, dcn, dcm = table.static(alpha_f, mach)
     delays = stall.rate_delays
@@ -464,19 +386,11 @@ def _separation_input(stall, table, alpha_f, alpha, q, alpha0, mach, tau_v, rele
         return f_static, dcn, dcm, f_static
     offset = alpha - alpha0
     moving = q * offset
-    rate = np.abs(q) * 0.5
-    onset = delays[1] * np.minimum(rate / stall.onset_saturation, 1.0) * release  # (S23), (S27)
-    if stall.onset_release:
-        onset = np.where(tau_v >= stall.t_vl, (1.0 - stall.onset_release) * onset,
-                         onset)                                                # (S24)
-    amount = np.where(moving < 0.0, delays[0] * np.minimum(rate / stall.rate_saturation, 1.0),
-                      np.where(moving > 0.0, -onset, 0.0))
+    saturated = np.minimum(np.abs(q) * 0.5 / stall.rate_saturation, 1.0)
+    amount = np.where(moving < 0.0, delays[0] * saturated,
+                      np.where(moving > 0.0, -delays[1] * saturated, 0.0))
     shifted = alpha_f + np.where(offset >= 0.0, amount, -amount)
-    f_prime = table.static(shifted, mach, ('f',))[0]
-    if stall.onset_break:                                                      # (S28)
-        f_prime = np.where(moving > 0.0, np.minimum(
-            f_prime, np.maximum(f_static, 1.0 - stall.onset_break)), f_prime)
-    return f_prime, dcn, dcm, f_static
+    return table.static(shifted, mach, ('f',))[0], dcn, dcm, f_static
 
 
 def _time_factors(kafactor, separating, stalled, f_lagged, tau_v, t_vl, ops):
@@ -537,22 +451,18 @@ def _loads(stall, s, alpha, attached, lags, statics, ops):
 
     ``s`` has the table's scalars at the instant's Mach; ``attached`` is
     (alpha_E, C_N^C, C_N^I, C_M^I) of the attached lags; ``lags`` is (C_N', f'',
-    C_N^v, tau_v, f_m); ``statics`` is (dC_N, dC_M, rho, f) at alpha_f (rho, the table's
-    chord-force ratio, used by (S25) only; f, the table's, by (S26) only); ``ops`` the math
-    functions for floats or arrays.
+    C_N^v, tau_v, f_m); ``statics`` is (dC_N, dC_M, f) at alpha_f (f, the table's, used by
+    (S26) only); ``ops`` the math functions for floats or arrays.
     """
     sin, cos = ops.sin, ops.cos
     alpha_e, cn_c, cn_i, cm_i = attached
     _, f_lagged, cn_vortex, tau_v, f_moment = lags
-    dcn, dcm, rho, f_alpha_f = statics
+    dcn, dcm, f_alpha_f = statics
     root = ops.sqrt(f_lagged)
     k_n = (1.0 + root) * (1.0 + root) * 0.25                 # (S7) [LB eq. 27]
     cn_f = cn_c * k_n + dcn                                  # (S8) separated circulatory
     cn = cn_f + cn_i + cn_vortex                             # (S12)
-    if stall.chord_offset:                                   # (S25) [OF] Eqn 1.40, f_c
-        cc = cn_c * alpha_e * -ops.minimum(-ops.minimum(rho, 1.0), stall.chord_offset)
-    else:
-        cc = cn_c * alpha_e * root                           # (S13) [LB, eta = 1]
+    cc = cn_c * alpha_e * root                               # (S13) [LB, eta = 1]
     root_m = ops.sqrt(f_moment)                              # (S19) the moment's f_m [LC]
     cn_m = cn_c * (1.0 + root_m) * (1.0 + root_m) * 0.25 + dcn
     x_cp = s.k0 + s.k1 * (1.0 - f_moment) + s.k2 * sin(math.pi * f_moment * f_moment)  # (S14)
@@ -652,8 +562,7 @@ class StallModel:
         polar = self.stall.table.at_mach(restored.mach)
         self._lags = lags
         self._stalled = _stalled(lags[0], polar, _onset_margin_float(
-            self.stall, polar, restored.alpha, restored.q, _onset_release_float(
-                self.stall, self.params, restored.z[3], restored.q, restored.mach)))
+            self.stall, polar, restored.alpha, restored.q))
         self._drives = self._drives_at(restored.z, restored.alpha, restored.q, restored.mach,
                                        polar, lags)[0]
 
@@ -670,13 +579,11 @@ class StallModel:
         cn_prime, f_lagged = lags[:2]
         alpha_f = cn_prime / polar.cn_alpha + polar.alpha0
         f_static, dcn, dcm, f_alpha_f = _separation_input_float(
-            self.stall, polar, alpha_f, alpha, q, lags[3],
-            _onset_release_float(self.stall, self.params, z[3], q, mach))      # (S27)
+            self.stall, polar, alpha_f, alpha, q)
         root = math.sqrt(f_lagged)
         c_v = cn_c * (1.0 - (1.0 + root) * (1.0 + root) * 0.25)
         f_drive = self._moment_drive(alpha, q, polar, f_lagged, f_static)
-        rho = polar.chord(alpha_f) if self.stall.chord_offset else 0.0        # (S25)
-        return (cn_c + cn_i, f_static, c_v, f_drive), (dcn, dcm, rho, f_alpha_f)
+        return (cn_c + cn_i, f_static, c_v, f_drive), (dcn, dcm, f_alpha_f)
 
     def _moment_drive(self, alpha, q, polar, f_lagged, f_static):
         # (S19) as _moment_drive, for floats.
@@ -726,9 +633,7 @@ class StallModel:
         cn_i, cm_i = noncirculatory(p, z, alpha, q, 1.0 / mach, cn_alpha)
         attached = (alpha_e, cn_c, cn_i, cm_i)
         cn_p = cn_c + cn_i                                                     # (S3)
-        release = (_onset_release_float(self.stall, p, z[3], q, mach)          # (S27)
-                   if self.stall.onset_deceleration else 1.0)
-        margin = _onset_margin_float(self.stall, polar, alpha, q, release)     # (S21)
+        margin = _onset_margin_float(self.stall, polar, alpha, q)              # (S21)
         if previous is None:
             lags = _initial_stall_lags(self.initial, cn_p, polar, self.stall.t_vl, margin)
             drives, statics = self._drives_at(z, alpha, q, mach, polar, lags)
@@ -756,7 +661,7 @@ class StallModel:
             tau_v = tau_v0 + w_mid * h if stalled else 0.0
             alpha_f = cn_prime / cn_alpha + alpha0                             # (S5)
             f_static, dcn, dcm, f_alpha_f = _separation_input_float(
-                st, polar, alpha_f, alpha, q, tau_v, release)                  # (S20)
+                st, polar, alpha_f, alpha, q)                                  # (S20)
             f_lagged = e_f * f_lagged0 + p_f * f_static0 + q_f * f_static     # (S6)
             root = math.sqrt(f_lagged)
             c_v = cn_c * (1.0 - (1.0 + root) * (1.0 + root) * 0.25)           # (S9)
@@ -769,8 +674,7 @@ class StallModel:
             f_moment = e_m * f_moment0 + p_m * f_drive0 + q_m * f_drive      # (S19)
             lags = (cn_prime, f_lagged, cn_vortex, tau_v, f_moment)
             drives = (cn_p, f_static, c_v, f_drive)
-            statics = (dcn, dcm, polar.chord(alpha_f) if st.chord_offset else 0.0,  # (S25)
-                       f_alpha_f)
+            statics = (dcn, dcm, f_alpha_f)
             if stalled and not self._stalled:
                 self.onsets += 1
         self._stalled = stalled
@@ -946,17 +850,14 @@ def simulate_stall(params, stall, t, alpha, q, mach, initial='steady', states=Fa
         attached = _attached_terms(params, z, a, qs, inv_m, s)
         cn_c = attached[1]
         cn_p = cn_c + attached[2]
-        release = _onset_release(stall, params, z[3], qs, m)                    # (S27)
         if carry is None:
             polar = table.at_mach(float(mach_samples[0]))
-            release0 = _onset_release_float(stall, params, float(z[3][0]), float(qs[0]),
-                                            float(mach_samples[0]))
-            margin0 = _onset_margin_float(stall, polar, float(a[0]), float(qs[0]), release0)
+            margin0 = _onset_margin_float(stall, polar, float(a[0]), float(qs[0]))
             lags0 = _initial_stall_lags(initial, float(cn_p[0]), polar, stall.t_vl, margin0)
             cn_prime, f_lagged, cn_vortex, tau_v, _ = (np.array([x]) for x in lags0)
             alpha_f = cn_prime / s.cn_alpha + s.alpha0
             f_static, dcn, dcm, f_alpha_f = _separation_input(stall, table, alpha_f, a, qs,
-                                                              s.alpha0, m, tau_v, release)
+                                                              s.alpha0, m)
             stalled = np.array([_stalled(lags0[0], polar, margin0)])
             c_v = _vortex_feed(cn_c, f_lagged)
             f_drive = _moment_drive(stall, a, qs, s.alpha0, f_lagged, f_static, table, m)
@@ -973,12 +874,12 @@ def simulate_stall(params, stall, t, alpha, q, mach, initial='steady', states=Fa
                 weights_p = hold_weights_array(-w_mid / stall.t_p, h)
             cn_prime = _lag(weights_p, np.concatenate([[drives0[0]], cn_p]), lags0[0],
                             constant)                                          # (S4)
-            margin = _onset_margin(stall, s.cn_alpha, s.alpha0, a, qs, release)   # (S21)
+            margin = _onset_margin(stall, s.cn_alpha, s.alpha0, a, qs)            # (S21)
             stalled = (cn_prime > s.cn1 + margin) | (cn_prime < s.cn2 - margin)
             tau_v = _vortex_time(stalled, w_mid * h, lags0[3])                 # (S11)
             alpha_f = cn_prime / s.cn_alpha + s.alpha0                         # (S5)
             f_static, dcn, dcm, f_alpha_f = _separation_input(
-                stall, table, alpha_f, a, qs, s.alpha0, m, tau_v, release)     # (S20)
+                stall, table, alpha_f, a, qs, s.alpha0, m)                     # (S20)
             # (S18) time-constant factors from the state at each step's start
             alpha0_prev = s.alpha0 if np.ndim(s.alpha0) == 0 else np.concatenate(
                 [[s.alpha0[0]], s.alpha0[:-1]])
@@ -999,9 +900,7 @@ def simulate_stall(params, stall, t, alpha, q, mach, initial='steady', states=Fa
             f_moment = _lag(weights_m, np.concatenate([[drives0[3]], f_drive]), lags0[4],
                             False)                                             # (S19)
         lags = (cn_prime, f_lagged, cn_vortex, tau_v, f_moment)
-        rho = table.static(alpha_f, m, ('chord_ratio',))[0] if stall.chord_offset else 0.0
-        loads = _loads(stall, s, a, attached, lags, (dcn, dcm, rho, f_alpha_f),
-                       _ARRAY_OPS)                                             # (S25)
+        loads = _loads(stall, s, a, attached, lags, (dcn, dcm, f_alpha_f), _ARRAY_OPS)
         for row, value in zip(out[:, samples], loads):
             row[...] = value
         if states:
