@@ -620,8 +620,8 @@ class AlignedInputs:
         cubic = config.interpolation == 'hermite'
         if config.mode == 'stamped':
             return self._stamped_motion(interval, cubic)
-        speed, chord = mach * params.speed_of_sound, params.chord
-        arm = (config.pitch_axis - 0.25) * chord
+        speed, chord, pitch_axis = mach * params.speed_of_sound, params.chord, config.pitch_axis
+        arm = (pitch_axis - 0.25) * chord
         offset, plunge = config.alpha_offset, bool(config.plunge_joint)
         order = EXTRAPOLATIONS[config.extrapolation]
 
@@ -633,11 +633,12 @@ class AlignedInputs:
             if plunge:
                 _, h_dot, h_ddot = joint_motion(s, h, before[2], before[3], after[2],
                                                 after[3], cubic, order=order)
-            # joint_inputs, and its d/dt at constant V: the rates of the model's cubic hold
-            alpha = theta + offset - (h_dot + arm * theta_dot) / speed
+            alpha, q = joint_inputs(theta, theta_dot, h_dot, mach, chord,
+                                    params.speed_of_sound, pitch_axis, offset)
             if theta_ddot is None or h_ddot is None:
-                return alpha, theta_dot * chord / speed, mach, None
-            return (alpha, theta_dot * chord / speed, mach,
+                return alpha, q, mach, None
+            # d/dt of joint_inputs at constant V: the rates of the model's cubic hold.
+            return (alpha, q, mach,
                     (theta_dot - (h_ddot + arm * theta_ddot) / speed, theta_ddot * chord / speed))
 
         return joint_motion_at
