@@ -24,11 +24,11 @@ from scipy.integrate import solve_ivp
 CHORD, SOUND = 0.61, 340.0
 NACA = stall_cases.naca0012_table()
 STALL = StallParams(NACA)
-# The refinements (S20), (S21), (S26) switched on, with large delays.
+# The refinements (S20), (S21), (S26), (S29) switched on, with large delays.
 REFINEMENTS = ('reattach_delay_deg', 'onset_delay_deg', 'rate_saturation', 'moment_k1_shift',
-               'moment_k2_shift')
+               'moment_k2_shift', 'reattach_gate')
 REFINED = StallParams(NACA, reattach_delay_deg=4.0, onset_delay_deg=3.0, rate_saturation=0.02,
-                      moment_k1_shift=0.05, moment_k2_shift=-0.04)
+                      moment_k1_shift=0.05, moment_k2_shift=-0.04, reattach_gate=1.0)
 PARAMS = AirfoilParams(chord=CHORD, speed_of_sound=SOUND)
 
 
@@ -174,6 +174,40 @@ def test_stepper_equals_simulate_stall_through_deep_stall(swing, initial, stall)
     assert final.f_moment == pytest.approx(states['f_moment'][-1], abs=1e-12)
     assert np.ptp(states['f_moment'] - states['f_lagged']) > 0.1     # f_m is its own lag
     assert final.tau_v == pytest.approx(states['tau_v'][-1], abs=1e-9)
+
+
+def test_reattachment_delay_waits_for_a_stall_with_the_gate():
+    # (S29), g = 1: below onset (5 +- 5 deg, never stalled) the downstroke's f' is the table's
+    # f at alpha_f (no reattachment delay); through deep stall the memory is set at onset,
+    # held down the downstroke, reset on the next upstroke once unstalled.
+    p = NACA.polars[0]
+    for mean, amplitude in ((5.0, 5.0), (12.0, 10.0)):
+        t, alpha, q, mach = pitching(mean, amplitude, 0.1, 0.3, cycles=2)
+        model = StallModel(PARAMS, REFINED, t[1] - t[0])
+        memory, delayed = [], []
+        for a, b in zip(alpha, q):
+            model.step(a, b, mach)
+            state = model.state
+            memory.append(state.stall_memory)
+            alpha_f = state.cn_prime / p.cn_alpha + p.alpha0
+            if b < -0.004:                                  # moving toward alpha0, r > 0.002
+                delayed.append(float(np.interp(alpha_f, p.alpha, p.f)) - model._drives[1])
+        memory = np.array(memory)
+        if mean == 5.0:
+            assert not memory.any() and max(np.abs(delayed)) < 1e-12
+        else:
+            stalled = simulate_stall(PARAMS, REFINED, t, alpha, q, mach, states=True)[1][
+                'stalled']
+            onsets = np.nonzero(np.diff(stalled.astype(int)) == 1)[0] + 1
+            assert onsets.size == 2 and np.all(memory[onsets] == 1.0)
+            assert np.all(memory[stalled] == 1.0) and 0.0 in memory[~stalled]
+            assert max(delayed) > 0.05                      # the delay acts after the stall
+            down = (q < 0) & (t > t[onsets[0]])
+            assert np.all(memory[down & (t < t[onsets[1]])] == 1.0)
+    off = replace(REFINED, reattach_gate=0.0)
+    t, alpha, q, mach = pitching(5, 5, 0.1, 0.3)
+    assert np.max(np.abs(simulate_stall(PARAMS, off, t, alpha, q, mach).cn
+                         - simulate_stall(PARAMS, REFINED, t, alpha, q, mach).cn)) > 0.005
 
 
 @pytest.mark.parametrize('phase, onsets', ((-math.pi / 2, 5), (0.0, 4)),
@@ -394,8 +428,10 @@ def test_mach_outside_the_table_is_rejected_and_the_state_kept():
     ({'reattach_delay_deg': -0.5}, r'reattach_delay_deg = -0\.5 must be a finite number >= 0'),
     ({'rate_saturation': 0.0}, r'rate_saturation = 0\.0 must be a finite number > 0'),
     ({'moment_k1_shift': float('inf')}, r'moment_k1_shift = inf must be a finite number'),
+    ({'reattach_gate': 2.0}, r'reattach_gate = 2\.0 must lie in \[0, 1\]'),
+    ({'reattach_gate': -0.5}, r'reattach_gate = -0\.5 must be a finite number >= 0'),
 ], ids=('negative', 'nan', 'text', 'negative-delay', 'negative-rate-delay', 'zero-saturation',
-        'infinite-shift'))
+        'infinite-shift', 'gate-above-1', 'negative-gate'))
 def test_bad_stall_parameters_are_rejected(changes, message):
     with pytest.raises(ParameterError, match=message):
         StallParams(NACA, **changes)
@@ -411,6 +447,7 @@ def test_stall_params_round_trip_exactly_and_older_logs_get_the_older_model():
     before = StallParams.from_dict(older)
     assert before.rate_delays is None                                  # the model before
     assert (before.moment_k1_shift, before.moment_k2_shift) == (0.0, 0.0)
+    assert before.reattach_gate == 0.0                                 # (S29) off
 
 
 REMOVED = {'cn1_shift': 0.2, 'onset_rate_saturation': 0.006, 'onset_release': 0.5,
@@ -473,6 +510,8 @@ def test_bad_state_is_rejected():
         model.state = model.state._replace(f_lagged=1.5)
     with pytest.raises(ModelInputError, match=r'f_moment = -0\.1 must lie in \[0, 1\]'):
         model.state = model.state._replace(f_moment=-0.1)
+    with pytest.raises(ModelInputError, match=r'stall_memory = 0\.5 must be 0 or 1'):
+        model.state = model.state._replace(stall_memory=0.5)
 
 
 # --- the NASA frames (McAlister et al. 1982) ---------------------------------------------

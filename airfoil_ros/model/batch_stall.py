@@ -19,6 +19,8 @@ f_lagged    (N,)    f'' (boundary-layer lagged separation point) [-]
 cn_vortex   (N,)    C_N^v (vortex lift) [-]
 tau_v       (N,)    vortex time since stall onset [semichords]
 f_moment    (N,)    f_m (separation point of the moment) [-]
+stall_mem.  (N,)    ``stall_memory``: 1 after a stall onset until the section
+                    pitches away from alpha0 unstalled, else 0 (S29; None: 0)
 ==========  ======  ================================================
 
 Not vectorized: the stall model branches on each section's own state at every
@@ -56,6 +58,7 @@ class BatchStallState(NamedTuple):
     cn_vortex: np.ndarray
     tau_v: np.ndarray
     f_moment: np.ndarray
+    stall_memory: Optional[np.ndarray] = None
 
 
 def build_batch_model(params, dt, initial='steady', stall=None, chords=None,
@@ -161,11 +164,16 @@ class BatchStallModel(Sections):
         z = state_lags(value, n)
         columns = [_as_sections(name, getattr(value, name), n)
                    for name in ('alpha', 'q', 'mach') + STALL_STATE_NAMES]
+        names = ('alpha', 'q', 'mach') + STALL_STATE_NAMES
+        if value.stall_memory is not None:                     # (S29); None: StallState's 0
+            names += ('stall_memory',)
+            columns.append(_as_sections('stall_memory', value.stall_memory, n))
         before = [model.state for model in self.models]
         index = 0
         try:
             for index, model in enumerate(self.models):
-                model.state = StallState(tuple(z[index]), *(float(c[index]) for c in columns))
+                model.state = StallState(tuple(z[index]), **{
+                    name: float(c[index]) for name, c in zip(names, columns)})
         except ModelInputError as error:
             for model, state in zip(self.models, before):
                 model.state = state

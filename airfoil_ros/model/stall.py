@@ -13,7 +13,8 @@ laurapla/BLcode2.0 implement [LC]). The equation set, its sources and the
 choices where they differ are in ``doc/dynamic_stall.md``; the tags (S1)...
 below refer to it.
 
-States (the eight attached lags of ``attached.py`` unchanged, plus five). Time
+States (the eight attached lags of ``attached.py`` unchanged, plus five lags and a
+latch). Time
 constants are in semichords of travel, ``S = 2 V t / c``; ``w = 2 V / c``:
 
 =========  ==========================================  ==================  ===========
@@ -33,6 +34,8 @@ f_moment   f_m, separation point of the moment         f' moving away from T_f (
            (centre of pressure) [LC]                   alpha0, f(alpha +   reattaching)
                                                        delta_alpha1 (1 -
                                                        f'')^1/4) toward it
+stall_     (S29) 1 from a stall onset until the angle  the stalled flag,   (latch)
+memory     moves away from alpha0 unstalled, else 0    q (alpha - alpha0)
 =========  ==========================================  ==================  ===========
 
 Stepping: each lag is integrated exactly for a driving input that varies
@@ -50,8 +53,10 @@ f' read at alpha_f shifted by pitch-rate delays of reattachment and separation, 
 the critical C_N raised with the pitch rate. Both depend on the inputs (alpha, q) at
 the same instant only, so the chain and its exact steps are unchanged. (S26) the
 moment constants K1, K2 shifted in the unsteady moment only (an output equation; held
-angles still return the table). The refinements measured and not kept, (S22)-(S25),
-(S27), (S28), are removed (``REMOVED_CONSTANTS``; ``doc/dynamic_stall.md``).
+angles still return the table). (S29) the reattachment delay of (S20) gated by the stall
+memory (a latch set by the stalled flag, known before f', so the steps stay exact). The
+refinements measured and not kept, (S22)-(S25), (S27), (S28), are removed
+(``REMOVED_CONSTANTS``; ``doc/dynamic_stall.md``).
 """
 
 from dataclasses import dataclass, fields
@@ -78,8 +83,9 @@ __all__ = ['CONSTANT_NAMES', 'REMOVED_CONSTANTS', 'STALL_FIELDS', 'STALL_STATE_N
 # may be 0 (the others must be > 0).
 CONSTANT_NAMES = ('t_p', 't_f', 't_v', 't_vl', 'x_cp_vortex', 'delta_alpha1_deg',
                   'reattach_delay_deg', 'onset_delay_deg', 'rate_saturation',
-                  'moment_k1_shift', 'moment_k2_shift')
-NONNEGATIVE_CONSTANTS = ('delta_alpha1_deg', 'reattach_delay_deg', 'onset_delay_deg')
+                  'moment_k1_shift', 'moment_k2_shift', 'reattach_gate')
+NONNEGATIVE_CONSTANTS = ('delta_alpha1_deg', 'reattach_delay_deg', 'onset_delay_deg',
+                         'reattach_gate')
 SIGNED_CONSTANTS = ('moment_k1_shift', 'moment_k2_shift')
 # Constants of refinements measured and not kept, (S22)-(S25), (S27), (S28) of
 # ``doc/dynamic_stall.md``, with the value that switched each off. Older table files and
@@ -136,6 +142,11 @@ class StallParams:
         ``-C_N^m g(f_m) + C_N^s g(f(alpha_f))``, ``g(f) = dK1 (1 - f) + dK2 sin(pi f^2)``,
         ``C_N^s = C_N' K(f(alpha_f)) + dC_N`` the static normal force at alpha_f, so held
         angles still return the table (the static part of the moment stays the table's).
+    reattach_gate : float
+        g in [0, 1] (S29, a refinement; 0: off): the reattachment delay of (S20) is
+        multiplied by ``1 - g (1 - m)``, m the stall memory (``StallState.stall_memory``):
+        1 from a stall onset until the angle moves away from alpha0 again unstalled, 0
+        otherwise. g = 1: a flow that has not stalled reattaches without delay.
     The factors on T_f and T_v (S18) are OpenFAST's (``T_F_FACTORS``, ``T_V_FACTORS``).
     """
 
@@ -151,6 +162,7 @@ class StallParams:
     rate_saturation: float = 0.01
     moment_k1_shift: float = 0.0
     moment_k2_shift: float = 0.0
+    reattach_gate: float = 0.0
 
     def __post_init__(self):
         if not isinstance(self.table, AirfoilTable):
@@ -168,6 +180,8 @@ class StallParams:
             elif not (math.isfinite(value) and value > 0.0):
                 raise ParameterError(f'{name} = {value} must be a finite number > 0')
             object.__setattr__(self, name, float(value))
+        if self.reattach_gate > 1.0:
+            raise ParameterError(f'reattach_gate = {self.reattach_gate} must lie in [0, 1]')
         # Derived values, computed once (the stepper reads them every step).
         delays = (None if self.reattach_delay_deg == 0.0 and self.onset_delay_deg == 0.0
                   else (math.radians(self.reattach_delay_deg),
@@ -258,7 +272,12 @@ def build_model(params, dt, initial='steady', stall=None):
 
 
 class StallState(NamedTuple):
-    """What the stall stepper carries: the attached state and the five stall states."""
+    """What the stall stepper carries: the attached state, five stall lags, a latch.
+
+    ``stall_memory`` (S29): 1.0 from a stall onset until the angle moves away from alpha0
+    unstalled, else 0.0; only (S29) reads it (a state without it, e.g. from a log written
+    before it, restores as 0).
+    """
 
     z: Tuple[float, ...]
     alpha: float
@@ -269,6 +288,7 @@ class StallState(NamedTuple):
     cn_vortex: float
     tau_v: float
     f_moment: float
+    stall_memory: float = 0.0
 
 
 def _stalled(cn_prime, polar, margin=0.0):
@@ -357,8 +377,8 @@ def _moment_drive(stall, alpha, q, alpha0, f_lagged, f_static, table, mach):
     return drive
 
 
-def _separation_input_float(stall, polar, alpha_f, alpha, q):
-    """(S5), (S20): (f', dC_N, dC_M, f) at one instant; ``_separation_input`` for floats."""
+def _separation_input_float(stall, polar, alpha_f, alpha, q, memory):
+    """(S5), (S20), (S29): (f', dC_N, dC_M, f) at one instant; ``_separation_input``'s floats."""
     f_static, dcn, dcm = polar.static(alpha_f)
     delays = stall.rate_delays
     moving = q * (alpha - polar.alpha0)
@@ -366,19 +386,23 @@ def _separation_input_float(stall, polar, alpha_f, alpha, q):
         return f_static, dcn, dcm, f_static
     if moving < 0.0:
         amount = delays[0] * min(abs(q) * (0.5 / stall.rate_saturation), 1.0)
+        if stall.reattach_gate:
+            amount *= 1.0 - stall.reattach_gate * (1.0 - memory)               # (S29)
     else:
         amount = -delays[1] * min(abs(q) * (0.5 / stall.rate_saturation), 1.0)
     shifted = alpha_f + (amount if alpha - polar.alpha0 >= 0.0 else -amount)
     return polar.separation(shifted), dcn, dcm, f_static
 
 
-def _separation_input(stall, table, alpha_f, alpha, q, alpha0, mach):
+def _separation_input(stall, table, alpha_f, alpha, q, alpha0, mach, memory):
     """(S5), (S20): f' = f(alpha_f +- the pitch-rate delay), and (dC_N, dC_M, f) at alpha_f.
 
     Moving toward alpha0 (q (alpha - alpha0) < 0) f' is read at alpha_f moved away from
     alpha0 by the reattachment delay, moving away at alpha_f moved toward alpha0 by the
-    onset delay, each times ``min(|r| / r0, 1)``; the residuals stay at alpha_f, so held
-    angles (q = 0) still return the table. Arrays (``alpha0``, ``mach`` arrays or floats).
+    onset delay, each times ``min(|r| / r0, 1)``, the reattachment delay also times
+    ``1 - g (1 - memory)`` (S29, ``memory`` the stall memory); the residuals stay at
+    alpha_f, so held angles (q = 0) still return the table. Arrays (``alpha0``, ``mach``
+    arrays or floats).
     """
     f_static, dcn, dcm = table.static(alpha_f, mach)
     delays = stall.rate_delays
@@ -387,7 +411,10 @@ def _separation_input(stall, table, alpha_f, alpha, q, alpha0, mach):
     offset = alpha - alpha0
     moving = q * offset
     saturated = np.minimum(np.abs(q) * 0.5 / stall.rate_saturation, 1.0)
-    amount = np.where(moving < 0.0, delays[0] * saturated,
+    reattach = delays[0] * saturated
+    if stall.reattach_gate:
+        reattach = reattach * (1.0 - stall.reattach_gate * (1.0 - memory))    # (S29)
+    amount = np.where(moving < 0.0, reattach,
                       np.where(moving > 0.0, -delays[1] * saturated, 0.0))
     shifted = alpha_f + np.where(offset >= 0.0, amount, -amount)
     return table.static(shifted, mach, ('f',))[0], dcn, dcm, f_static
@@ -533,6 +560,7 @@ class StallModel:
         self._lags = None
         self._drives = None
         self._stalled = False
+        self._memory = 0.0
 
     @property
     def state(self):
@@ -540,7 +568,8 @@ class StallModel:
         attached = self._attached.state
         if attached is None:
             return None
-        return StallState(attached.z, attached.alpha, attached.q, attached.mach, *self._lags)
+        return StallState(attached.z, attached.alpha, attached.q, attached.mach, *self._lags,
+                          self._memory)
 
     @state.setter
     def state(self, value):
@@ -556,22 +585,25 @@ class StallModel:
                 raise ModelInputError(f'stall state {name} = {value_f} must lie in [0, 1]')
         if lags[3] < 0.0:
             raise ModelInputError(f'stall state tau_v = {lags[3]} must be >= 0')
+        memory = float(value.stall_memory)
+        if memory not in (0.0, 1.0):
+            raise ModelInputError(f'stall state stall_memory = {memory} must be 0 or 1')
         self._check(float(value.mach))
         self._attached.state = ModelState(value.z, value.alpha, value.q, value.mach)
         restored = self._attached.state
         polar = self.stall.table.at_mach(restored.mach)
-        self._lags = lags
+        self._lags, self._memory = lags, memory
         self._stalled = _stalled(lags[0], polar, _onset_margin_float(
             self.stall, polar, restored.alpha, restored.q))
         self._drives = self._drives_at(restored.z, restored.alpha, restored.q, restored.mach,
-                                       polar, lags)[0]
+                                       polar, lags, memory)[0]
 
     def _check(self, mach):
         low, high = self.stall.table.mach_range
         if not low <= mach <= high:
             raise ModelInputError(self.stall.table.mach_error(mach))
 
-    def _drives_at(self, z, alpha, q, mach, polar, lags):
+    def _drives_at(self, z, alpha, q, mach, polar, lags, memory):
         # Driving inputs of the four lags at one instant: (S3) C_N^P, (S5)-(S6) f',
         # (S9) C_V, (S19) f_m's; also (dC_N, dC_M) at alpha_f for the outputs.
         _, cn_c = _circulatory(self.params, z, polar)
@@ -579,7 +611,7 @@ class StallModel:
         cn_prime, f_lagged = lags[:2]
         alpha_f = cn_prime / polar.cn_alpha + polar.alpha0
         f_static, dcn, dcm, f_alpha_f = _separation_input_float(
-            self.stall, polar, alpha_f, alpha, q)
+            self.stall, polar, alpha_f, alpha, q, memory)
         root = math.sqrt(f_lagged)
         c_v = cn_c * (1.0 - (1.0 + root) * (1.0 + root) * 0.25)
         f_drive = self._moment_drive(alpha, q, polar, f_lagged, f_static)
@@ -636,10 +668,11 @@ class StallModel:
         margin = _onset_margin_float(self.stall, polar, alpha, q)              # (S21)
         if previous is None:
             lags = _initial_stall_lags(self.initial, cn_p, polar, self.stall.t_vl, margin)
-            drives, statics = self._drives_at(z, alpha, q, mach, polar, lags)
+            stalled = _stalled(lags[0], polar, margin)
+            memory = 1.0 if stalled else 0.0                                   # (S29)
+            drives, statics = self._drives_at(z, alpha, q, mach, polar, lags, memory)
             if self.initial == 'steady':
                 lags = lags[:4] + (drives[3],)      # f_m in equilibrium with its input
-            stalled = _stalled(lags[0], polar, margin)
         else:
             st = self.stall
             h = self.dt * periods
@@ -659,9 +692,11 @@ class StallModel:
             stalled = (cn_prime > polar.cn1 + margin
                        or cn_prime < polar.cn2 - margin)                       # (S11)
             tau_v = tau_v0 + w_mid * h if stalled else 0.0
+            memory = 1.0 if stalled else (0.0 if q * (alpha - alpha0) > 0.0
+                                          else self._memory)                   # (S29)
             alpha_f = cn_prime / cn_alpha + alpha0                             # (S5)
             f_static, dcn, dcm, f_alpha_f = _separation_input_float(
-                st, polar, alpha_f, alpha, q)                                  # (S20)
+                st, polar, alpha_f, alpha, q, memory)                          # (S20)
             f_lagged = e_f * f_lagged0 + p_f * f_static0 + q_f * f_static     # (S6)
             root = math.sqrt(f_lagged)
             c_v = cn_c * (1.0 - (1.0 + root) * (1.0 + root) * 0.25)           # (S9)
@@ -677,7 +712,7 @@ class StallModel:
             statics = (dcn, dcm, f_alpha_f)
             if stalled and not self._stalled:
                 self.onsets += 1
-        self._stalled = stalled
+        self._stalled, self._memory = stalled, memory
         self._lags, self._drives = lags, drives
         return _loads(self.stall, polar, alpha, attached, lags, statics, _FLOAT_OPS)
 
@@ -771,6 +806,18 @@ def _block(n):
     return int(min(max(math.isqrt(max(n, 1)), 16), 256))
 
 
+def _stall_memory(stalled, away, memory0):
+    """(S29) the stall memory over samples, vectorized.
+
+    1 where the last stalled sample is later than the last sample moving away from alpha0
+    unstalled, 0 where it is earlier, ``memory0`` (the carry) before either.
+    """
+    index = np.arange(stalled.size)
+    last_set = np.maximum.accumulate(np.where(stalled, index, -1))
+    last_reset = np.maximum.accumulate(np.where(away & ~stalled, index, -1))
+    return np.where(last_set > last_reset, 1.0, np.where(last_reset < 0, memory0, 0.0))
+
+
 def _vortex_time(stalled, ds, tau0):
     """tau[k] = tau[k-1] + ds[k] while stalled[k], else 0, vectorized (S11)."""
     total = np.cumsum(ds)
@@ -856,14 +903,15 @@ def simulate_stall(params, stall, t, alpha, q, mach, initial='steady', states=Fa
             lags0 = _initial_stall_lags(initial, float(cn_p[0]), polar, stall.t_vl, margin0)
             cn_prime, f_lagged, cn_vortex, tau_v, _ = (np.array([x]) for x in lags0)
             alpha_f = cn_prime / s.cn_alpha + s.alpha0
-            f_static, dcn, dcm, f_alpha_f = _separation_input(stall, table, alpha_f, a, qs,
-                                                              s.alpha0, m)
             stalled = np.array([_stalled(lags0[0], polar, margin0)])
+            memory = stalled.astype(float)                                     # (S29)
+            f_static, dcn, dcm, f_alpha_f = _separation_input(stall, table, alpha_f, a, qs,
+                                                              s.alpha0, m, memory)
             c_v = _vortex_feed(cn_c, f_lagged)
             f_drive = _moment_drive(stall, a, qs, s.alpha0, f_lagged, f_static, table, m)
             f_moment = f_drive if initial == 'steady' else np.array([lags0[4]])
         else:
-            drives0, lags0, stalled0 = carry
+            drives0, lags0, stalled0, memory0 = carry
             k = np.arange(samples.start, samples.stop)
             w_mid = 0.5 * (w_samples[k - 1] + w_samples[k])
             h = steps[k - 1]
@@ -877,9 +925,10 @@ def simulate_stall(params, stall, t, alpha, q, mach, initial='steady', states=Fa
             margin = _onset_margin(stall, s.cn_alpha, s.alpha0, a, qs)            # (S21)
             stalled = (cn_prime > s.cn1 + margin) | (cn_prime < s.cn2 - margin)
             tau_v = _vortex_time(stalled, w_mid * h, lags0[3])                 # (S11)
+            memory = _stall_memory(stalled, qs * (a - s.alpha0) > 0.0, memory0)  # (S29)
             alpha_f = cn_prime / s.cn_alpha + s.alpha0                         # (S5)
             f_static, dcn, dcm, f_alpha_f = _separation_input(
-                stall, table, alpha_f, a, qs, s.alpha0, m)                     # (S20)
+                stall, table, alpha_f, a, qs, s.alpha0, m, memory)             # (S20)
             # (S18) time-constant factors from the state at each step's start
             alpha0_prev = s.alpha0 if np.ndim(s.alpha0) == 0 else np.concatenate(
                 [[s.alpha0[0]], s.alpha0[:-1]])
@@ -907,7 +956,7 @@ def simulate_stall(params, stall, t, alpha, q, mach, initial='steady', states=Fa
             for row, value in zip(record[:, samples], lags + (stalled,)):
                 row[...] = value
         carry = ((float(cn_p[-1]), float(f_static[-1]), float(c_v[-1]), float(f_drive[-1])),
-                 tuple(float(x[-1]) for x in lags), bool(stalled[-1]))
+                 tuple(float(x[-1]) for x in lags), bool(stalled[-1]), float(memory[-1]))
     if states:
         names = STALL_STATE_NAMES + ('stalled',)
         values = dict(zip(names, record))
