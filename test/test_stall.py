@@ -469,10 +469,9 @@ def test_older_logs_naming_removed_refinements_at_zero_load_and_others_are_refus
 @pytest.mark.parametrize('name', sorted(REMOVED))
 def test_table_files_naming_removed_refinements_at_zero_load_and_others_are_refused(
         tmp_path, name):
-    # The shipped table itself names cn1_shift, onset_rate_saturation, onset_release and
-    # chord_offset at 0 (written before their removal).
+    # Table files written before the removal name them at 0 (the shipped table did until
+    # its (S29) calibration); the shipped table's polars with such a stall_constants.
     shipped = stall_cases.data_path('airfoils', 'naca0012.yaml', kind='config')
-    assert 'cn1_shift: 0.0' in shipped.read_text()
     text = shipped.read_text().split('# --- written by airfoil-ros calibrate')[0]
     off = tmp_path / 'off.yaml'
     off.write_text(text + f'stall_constants: {{t_p: 2.5, {name}: 0}}\n')
