@@ -35,12 +35,15 @@ from dataclasses import asdict, dataclass, fields, MISSING
 import math
 
 from airfoil_ros.model.kinematics import joint_inputs
+from airfoil_ros.prediction import Predictor
 
 INPUT_MODES = ('topics', 'stamped', 'joint_states')
 UNDERRUN_POLICIES = ('extrapolate', 'hold', 'wait')
 INTERPOLATIONS = ('hermite', 'linear')
-# Hermite past the newest sample: the cubic, or its Taylor polynomial of order 2 or 1 there.
-EXTRAPOLATIONS = {'hermite': 3, 'quadratic': 2, 'linear': 1}
+# Past the newest sample: the linear prediction of ``prediction.Predictor`` where it
+# applies (else the cubic); the cubic Hermite of the last interval; or its Taylor
+# polynomial of order 2 or 1 at the newest sample. The value: the Hermite's order.
+EXTRAPOLATIONS = {'prediction': 3, 'hermite': 3, 'quadratic': 2, 'linear': 1}
 STAMPED_NAMES = ('alpha', 'mach', 'q')
 # The ring keeps the samples a tick can still need (delay, wait limit and
 # extrapolation limit plus this margin) and refuses a sample past SAMPLE_CAPACITY
@@ -96,10 +99,14 @@ class InputConfig:
         ``joint_states``: Mach number; 0 takes the newest ``mach`` topic value.
     alpha_limit, q_limit : float
         |alpha| [rad] and |q| [-] a sample may have; stepped inputs are clipped to them.
-    extrapolation : {'hermite', 'quadratic', 'linear'}
-        ``extrapolate`` with Hermite interpolation: past the newest sample the cubic
-        of the last interval continues, or its Taylor polynomial of order 2 or 1 at
-        the newest sample (``hermite_extrapolated``). Logs before it: 'hermite'.
+    extrapolation : {'prediction', 'hermite', 'quadratic', 'linear'}
+        ``extrapolate`` with Hermite interpolation: past the newest sample the
+        linear prediction fitted over the last samples (``prediction``; the cubic
+        where it does not apply: a wing, samples without rates, stamps off a
+        uniform grid, or a prediction that did worse than the cubic on the
+        latest samples), the cubic of the last interval continued, or its Taylor
+        polynomial of order 2 or 1 at the newest sample (``hermite_extrapolated``).
+        Logs before it: 'hermite' (the node's parameter ``extrapolation``).
     """
 
     mode: str
@@ -187,6 +194,8 @@ class SampleBuffer:
         self.horizon_ns, self.capacity = horizon_ns, capacity
         self.stamps, self.receives, self.values = [], [], []   # from index ``start`` on
         self.start = 0
+        self.dropped = 0                # samples deleted from the lists' front since clear
+        self.generation = 0             # clears so far (indices restart at each)
         self.pruned = False             # older samples were dropped: hold the oldest
         self.clock_steps = 0            # restarts after a sender clock step
         self.restart_next = False       # after a reset: a backward stamp restarts at once
@@ -200,6 +209,8 @@ class SampleBuffer:
         """Forget every sample."""
         self.stamps, self.receives, self.values = [], [], []
         self.start, self.pruned, self._backward = 0, False, (0, None)
+        self.dropped = 0
+        self.generation += 1
 
     def push(self, stamp_ns, receive_ns, values, clock_tolerance_ns):
         """Append a sample; raise InputError if it is out of order, from the future or too many.
@@ -234,6 +245,7 @@ class SampleBuffer:
                 'times input_delay exceeds the ring; lower input_delay or the rate')
         if self.start > 4096 and self.start > len(stamps) // 2:
             del stamps[:self.start], self.receives[:self.start], self.values[:self.start]
+            self.dropped += self.start
             self.start = 0
         stamps.append(stamp_ns)
         self.receives.append(receive_ns)
@@ -441,6 +453,7 @@ class AlignedInputs:
                                    f'stamped modes {INPUT_MODES[1:]}')
         self.config, self.airfoil = config, airfoil
         self.sections = sections
+        self.predictor = self._predictor()
         self.samples = SampleBuffer(config.horizon_ns)
         self.mach = HeldValue()
         self.pending = deque()      # wait: (instant, tick) not stepped yet [ns]
@@ -468,7 +481,24 @@ class AlignedInputs:
         The samples stay (a wing's: same sections).
         """
         self.config, self.airfoil, self.sections = config, airfoil, sections
+        self.predictor = self._predictor()
         self.samples.horizon_ns = config.horizon_ns
+
+    def _predictor(self):
+        """Return the linear predictor of ``extrapolation`` 'prediction' (None: not applicable).
+
+        It applies to a single section's samples that carry rates (the cubic
+        path): ``joint_states`` (theta, theta_dot, h, h_dot) and ``stamped`` with
+        q (alpha, mach, q: alpha_dot = q M a / c).
+        """
+        config = self.config
+        if (config.extrapolation != 'prediction' or config.underrun_policy != 'extrapolate'
+                or config.interpolation != 'hermite' or self.sections is not None
+                or config.derivative_q):
+            return None
+        if config.mode == 'joint_states':
+            return Predictor(((0, 1, None, 1.0), (2, 3, None, 1.0)))
+        return Predictor(((0, 2, 1, self.airfoil.speed_of_sound / self.airfoil.chord),))
 
     def due(self, tick_ns, periods=1, period_ns=0):
         """Return the instants a tick steps, in order [ns].
@@ -602,9 +632,20 @@ class AlignedInputs:
         """
         config, params, samples = self.config, self.airfoil, self.samples
         stamps, values, first = samples.stamps, samples.values, samples.start + 1
+        newest_stamp, predictor = stamps[newest], self.predictor
+        predicted = []      # once an instant past the newest asks: [(interval [ns], rows)]
 
         def interval(t_ns):
             """Return the samples before and after ``t_ns``, its fraction, the length [s]."""
+            if t_ns > newest_stamp and predictor is not None:
+                if not predicted:
+                    past = predictor.samples_past(samples, newest, config.extrapolation_limit_ns)
+                    predicted.append(None if past is None else (past[0], past[1].tolist()))
+                if predicted[0] is not None:        # between the predicted samples
+                    length, rows = predicted[0]
+                    j = min(math.ceil((t_ns - newest_stamp) / length), len(rows) - 1)
+                    return (rows[j - 1], rows[j], (t_ns - newest_stamp) / length - (j - 1),
+                            length * 1e-9)
             upper = bisect_left(stamps, t_ns, first, newest + 1)
             upper = upper if upper < newest else newest
             t0 = stamps[upper - 1]

@@ -43,6 +43,8 @@
     underrun_policy: 'extrapolate'
     # stamped, joint_states with underrun_policy extrapolate: how far past the newest sample the inputs are extrapolated; beyond, they are held (counted) [s]
     extrapolation_limit: 0.01
+    # stamped, joint_states with underrun_policy extrapolate and hermite interpolation: past the newest sample, a linear prediction fitted over the last 128 samples (where it predicted the latest samples better than the cubic; else the cubic), the cubic Hermite of the last interval continued, or its Taylor polynomial of order 2 or 1
+    extrapolation: 'prediction'
     # stamped (q topic), joint_states (with velocities): between two samples cubic Hermite in alpha (theta, h) with the rates the samples carry, O(dt^4), and the model steps with a cubic hold; or linear in each value, O(dt^2) (samples without rates are always linear)
     interpolation: 'hermite'
     # stamped, joint_states: a sample stamped further than this in the future is rejected (clocks out of sync) [s]

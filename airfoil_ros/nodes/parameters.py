@@ -11,7 +11,9 @@ from dataclasses import dataclass
 import math
 from typing import Optional
 
-from airfoil_ros.inputs import INPUT_MODES, InputConfig, INTERPOLATIONS, UNDERRUN_POLICIES
+from airfoil_ros.inputs import (
+    EXTRAPOLATIONS, INPUT_MODES, InputConfig, INTERPOLATIONS, UNDERRUN_POLICIES,
+)
 from airfoil_ros.model import AirfoilParams, ParameterError
 from airfoil_ros.model.stall import load_stall_params, StallParams
 from airfoil_ros.nodes import parameter_spec
@@ -78,6 +80,12 @@ PARAMETERS = (
     ParameterSpec('extrapolation_limit', 0.01, 'stamped, joint_states with underrun_policy '
                   'extrapolate: how far past the newest sample the inputs are extrapolated; '
                   'beyond, they are held (counted) [s]', 0.0, 1.0),
+    ParameterSpec('extrapolation', 'prediction', 'stamped, joint_states with underrun_policy '
+                  'extrapolate and hermite interpolation: past the newest sample, a linear '
+                  'prediction fitted over the last 128 samples (where it predicted the latest '
+                  'samples better than the cubic; else the cubic), the cubic Hermite of the '
+                  'last interval continued, or its Taylor polynomial of order 2 or 1',
+                  choices=tuple(EXTRAPOLATIONS), read_only=True),
     ParameterSpec('interpolation', 'hermite', 'stamped (q topic), joint_states (with '
                   'velocities): between two samples cubic Hermite in alpha (theta, h) with the '
                   'rates the samples carry, O(dt^4), and the model steps with a cubic hold; or '
@@ -279,6 +287,7 @@ def input_config(values, airfoil=None):
         wait_limit_ns=round(values['input_timeout'] * 1e9),
         interpolation=values['interpolation'],
         extrapolation_limit_ns=round(values['extrapolation_limit'] * 1e9),
+        extrapolation=values['extrapolation'],
         derivative_q=values['q_source'] == 'derivative', pitch_joint=values['pitch_joint'],
         plunge_joint=values['plunge_joint'], pitch_axis=float(values['pitch_axis']),
         alpha_offset=float(values['alpha_offset']), fixed_mach=mach,

@@ -42,7 +42,8 @@ FIDELITY_HEADER = (
     f"{'late w/m':>8s} {'wait ms':>7s} {'age ms':>6s} {'missed':>6s} {'floor':>5s} "
     f"{'gap ms':>6s} | "
     f"{'extrap':>6s} {'beyond':>6s} {'corr':>5s} {'p99.9 ms':>8s} {'> delay':>7s} | "
-    f"{'outside stalls: C_N rms, max, C_M rms, max':>44s}\n"
+    f"{'outside stalls: C_N rms, max, C_M rms, max':>44s} | "
+    f"{'within limit: C_N max, C_M max':>30s}\n"
     '  (errors as % of amplitude against the converged solution of the commanded motion '
     "at the loads' stamps: live / offline = simulate at the node's instants on exact "
     'samples; underruns: instants no received sample reached when due (as the node counts '
@@ -62,7 +63,9 @@ FIDELITY_HEADER = (
     'arrival, and the share of loads kept; extrap, beyond, corr: with underrun_policy '
     'extrapolate, the instants stepped on extrapolated inputs, those further than '
     'extrapolation_limit past the newest sample (held), the corrections; p99.9, > delay: '
-    "the samples' latency (receive - stamp) p99.9 and the share later than input_delay)")
+    "the samples' latency (receive - stamp) p99.9 and the share later than input_delay; "
+    'within limit: live errors without the instants further than extrapolation_limit past '
+    'the newest sample received before their tick, and the share of loads kept)')
 
 
 def fidelity_case(mode, node_rate, motion_rate, duration_s, extra_args=()):
@@ -75,7 +78,8 @@ def fidelity_case(mode, node_rate, motion_rate, duration_s, extra_args=()):
     warmup_s = 3.0
     origin_ns = time.time_ns() + int(warmup_s * 1e9)
     motion_file = config_file('demo_motion.yaml')
-    delay_ns = _delay_ns([*node_args, *extra_args])       # --set input_delay:= wins
+    delay_ns = _seconds_ns([*node_args, *extra_args], 'input_delay')   # --set ... wins
+    limit_ns = _seconds_ns([*node_args, *extra_args], 'extrapolation_limit')
     # The machine's floor in the same run: a bare 1 kHz loop, its stalls longer than
     # the delay (1 ms with no delay), from before the warm-up to after the case.
     floor = start_bare_loop(node_rate, warmup_s + duration_s + 8.0, max(delay_ns, 1_000_000))
@@ -136,6 +140,12 @@ def fidelity_case(mode, node_rate, motion_rate, duration_s, extra_args=()):
         spans = zip(sent[late] - delay_ns, inputs.log_ns[late])
         values['underruns_outside'] = underruns_outside_stalls(stamps, sent, inputs.log_ns,
                                                                delay_ns, stalls)
+        # The issue's other exception: instants further than extrapolation_limit past
+        # the newest sample received before their tick (held: no method knows them).
+        known = np.searchsorted(inputs.log_ns, loads.log_ns[keep], side='left') - 1
+        within = stamps - sent[known.clip(0)] <= limit_ns
+        values['within_share'] = float(np.mean(within))
+        values['within'] = fidelity.errors_percent(live[within], reference[within])
     else:
         stalls = np.flatnonzero(gaps > round(2e9 / motion_rate))
         spans = zip(received[stalls], received[stalls + 1])
@@ -247,12 +257,20 @@ def correction_cost_us(instants=20, repeats=200):
             (float(np.percentile(corrections, 99)) - base) / 1000)
 
 
-def _delay_ns(node_args):
-    """Return the input delay [ns] a node started with ``node_args`` runs with."""
+def _within_limit(values):
+    """Return the cells of the loads within extrapolation_limit: C_N, C_M max (share kept)."""
+    if 'within' not in values:
+        return 'n/a'
+    return (' '.join(f"{values['within'][name][1]:6.3f}" for name in ('cn', 'cm'))
+            + f" ({100 * values['within_share']:.2f} %)")
+
+
+def _seconds_ns(node_args, name):
+    """Return the time parameter ``name`` [ns] a node started with ``node_args`` runs with."""
     from airfoil_ros.nodes.parameters import defaults
     # The last assignment wins, as for the node.
-    delays = [argument for argument in node_args if argument.startswith('input_delay:=')]
-    seconds = float(delays[-1].split(':=')[1]) if delays else defaults()['input_delay']
+    given = [argument for argument in node_args if argument.startswith(f'{name}:=')]
+    seconds = float(given[-1].split(':=')[1]) if given else defaults()[name]
     return round(seconds * 1e9)
 
 
@@ -304,4 +322,5 @@ def run_fidelity_benchmarks(node_rates, motion_rates, duration_s, modes=None,
                            f"{values['floor_missed']:5d} "
                            f"{values['input_gap_max_ms']:6.1f} | {extrapolation} | " + ' '.join(
                                f"{values['outside'][name][i]:6.3f}" for name in ('cn', 'cm')
-                               for i in (0, 1)) + f" ({100 * values['outside_share']:.0f} %)")
+                               for i in (0, 1)) + f" ({100 * values['outside_share']:.0f} %) | "
+                           + _within_limit(values))
