@@ -640,7 +640,7 @@ class AlignedInputs:
             if t_ns > newest_stamp and predictor is not None:
                 if not predicted:
                     past = predictor.samples_past(samples, newest, config.extrapolation_limit_ns)
-                    predicted.append(None if past is None else (past[0], past[1].tolist()))
+                    predicted.append(past)
                 if predicted[0] is not None:        # between the predicted samples
                     length, rows = predicted[0]
                     j = min(math.ceil((t_ns - newest_stamp) / length), len(rows) - 1)

@@ -80,7 +80,15 @@ class LinearPrediction:
         self.scale = np.where(self.varying, spread, 1.0)
         scaled = (fit - self.mean) / self.scale
         self.lags, self.intercepts = self._fit(scaled[:, self.varying])
-        self.rows, self.gains = self._prediction_rows(self.lags, steps)
+        self.rows, gains = self._prediction_rows(self.lags, steps)
+        # In the samples' own units: x_{n+j} = P_j . (x_{n-p+1} .. x_n) + offset_j, with
+        # offset_j = (1 - sum_i P_ji) mean + g_j c scale (the scaling undone); a
+        # channel constant over the window keeps its newest value (``held``).
+        intercepts = np.zeros(len(self.mean))
+        intercepts[self.varying] = self.intercepts
+        self.offsets = (np.outer(1.0 - self.rows.sum(axis=1), self.mean)
+                        + np.outer(gains, intercepts * self.scale))
+        self.held = np.flatnonzero(~self.varying)
         self.better = self._test(fit, test, positions, interval_s)
 
     @staticmethod
@@ -104,21 +112,16 @@ class LinearPrediction:
     def _prediction_rows(lags, steps):
         """(P2): rows P_j over the last p samples and intercept factors g_j, j = 1..steps.
 
-        The state (x_{n-p+1} .. x_n) maps to x_{n+j} = P_j . state + g_j c with
-        P_1 = a, g_1 = 1 and, appending each prediction to the state,
-        P_j = sum_i a_i P_{j-p+i-1} (the state's own rows for indices <= 0).
+        The state (x_{n-p+1} .. x_n, 1) maps to x_{n+j} = P_j . state + g_j c:
+        appending each prediction to the state, row p + j - 1 of ``history`` is
+        a . (rows j - 1 .. j + p - 2) + (0, .., 0, 1), P_1 = a and g_1 = 1.
         """
-        history = list(np.eye(ORDER))        # x_{n-p+1} .. x_n as rows over the state
-        gains = [0.0] * ORDER
-        rows, out_gains = [], []
-        for _ in range(steps):
-            row = lags @ np.array(history[-ORDER:])
-            gain = float(lags @ np.array(gains[-ORDER:])) + 1.0
-            history.append(row)
-            gains.append(gain)
-            rows.append(row)
-            out_gains.append(gain)
-        return np.array(rows), np.array(out_gains)
+        history = np.zeros((ORDER + steps, ORDER + 1))
+        history[:ORDER, :ORDER] = np.eye(ORDER)     # x_{n-p+1} .. x_n themselves
+        for j in range(steps):
+            history[ORDER + j] = lags @ history[j:j + ORDER]
+            history[ORDER + j, ORDER] += 1.0
+        return history[ORDER:, :ORDER].copy(), history[ORDER:, ORDER].copy()
 
     def predict(self, last):
         """Return the samples 1 .. steps past the newest, shape (steps, channels).
@@ -126,11 +129,9 @@ class LinearPrediction:
         ``last``: the newest ORDER samples, oldest first, shape (ORDER, channels).
         A channel held constant over the fit's window keeps its newest value.
         """
-        out = np.repeat(last[-1:], self.steps, axis=0)
-        varying = self.varying
-        state = (last[:, varying] - self.mean[varying]) / self.scale[varying]
-        out[:, varying] = ((self.rows @ state + np.outer(self.gains, self.intercepts))
-                           * self.scale[varying] + self.mean[varying])
+        out = self.rows @ last + self.offsets
+        if self.held.size:
+            out[:, self.held] = last[-1, self.held]
         return out
 
     def _test(self, fit, test, positions, interval_s):
@@ -139,20 +140,20 @@ class LinearPrediction:
         Better: a smaller sum of squared errors over the positions, each relative
         to its spread over the fit's window.
         """
-        predicted = self.predict(fit[-ORDER:])
-        s = np.arange(2.0, self.steps + 2.0)         # the cubic of the last interval, s > 1
+        position = [channel for channel, _, _, _ in positions]
+        ends = fit[-2:].tolist()
+        rates = np.array([[row[rate] * (1.0 if factor is None else row[factor]) * scale
+                           * interval_s for _, rate, factor, scale in positions]
+                          for row in ends])                    # h d at the last two samples
+        ends = fit[-2:, position]
+        s = np.arange(2.0, self.steps + 2.0)[:, None]   # the cubic of the last interval, s > 1
         s2, s3 = s * s, s * s * s
-        errors = np.zeros(2)                          # prediction, cubic
-        for position, rate, factor, scale in positions:
-            rates = fit[-2:, rate] * (fit[-2:, factor] if factor is not None else 1.0)
-            p0, p1 = fit[-2, position], fit[-1, position]
-            d0, d1 = rates * (scale * interval_s)
-            cubic = ((2.0 * s3 - 3.0 * s2 + 1.0) * p0 + (s3 - 2.0 * s2 + s) * d0
-                     + (3.0 * s2 - 2.0 * s3) * p1 + (s3 - s2) * d1)
-            truth = test[:, position]
-            errors += (np.sum((predicted[:, position] - truth) ** 2),
-                       np.sum((cubic - truth) ** 2)) / self.scale[position] ** 2
-        return bool(errors[0] <= errors[1])
+        cubic = ((2.0 * s3 - 3.0 * s2 + 1.0) * ends[0] + (s3 - 2.0 * s2 + s) * rates[0]
+                 + (3.0 * s2 - 2.0 * s3) * ends[1] + (s3 - s2) * rates[1])
+        truth, spread = test[:, position], self.scale[position]
+        predicted = self.predict(fit[-ORDER:])[:, position]
+        return bool(np.sum(((predicted - truth) / spread) ** 2)
+                    <= np.sum(((cubic - truth) / spread) ** 2))
 
 
 class Predictor:
@@ -205,14 +206,14 @@ class Predictor:
         if key != self._fit_key:
             self._fit_key, self._fit = key, self._fitted(samples, first, anchor, steps)
         fit = self._fit
-        if fit is None or not _uniform(stamps, anchor, newest, fit[0]):
+        if fit is None or not fit.on_grid(stamps, newest):
             return None
-        prediction, = fit[1:]
-        last = np.array(samples.values[newest - ORDER + 1:newest + 1], dtype=float)
-        return fit[0], np.concatenate((last[-1:], prediction.predict(last)))
+        values = samples.values
+        last = np.array(values[newest - ORDER + 1:newest + 1], dtype=float)
+        return fit.interval_ns, [values[newest], *fit.prediction.predict(last).tolist()]
 
     def _fitted(self, samples, first, anchor, steps):
-        """(interval [ns], LinearPrediction) at ``anchor``, or None where it does not apply."""
+        """Return the ``_Fit`` at ``anchor``, or None where the prediction does not apply."""
         self.fits += 1
         stamps = samples.stamps
         interval_ns = (stamps[anchor] - stamps[first - ORDER]) / (anchor - first + ORDER)
@@ -225,7 +226,29 @@ class Predictor:
         if not prediction.better:
             self.rejected += 1
             return None
-        return interval_ns, prediction
+        return _Fit(prediction, interval_ns, anchor)
+
+
+class _Fit:
+    """A prediction fitted at an anchor, and how far past it the stamps stay on its grid."""
+
+    def __init__(self, prediction, interval_ns, anchor):
+        self.prediction, self.interval_ns, self.anchor = prediction, interval_ns, anchor
+        self.checked = anchor       # stamps up to here are on the grid
+        self.off_grid = None        # the first that is not
+
+    def on_grid(self, stamps, newest):
+        """Whether the stamps from the anchor to ``newest`` lie on the grid (checked once each)."""
+        if self.off_grid is not None and newest >= self.off_grid:
+            return False
+        origin, interval, tolerance = stamps[self.anchor], self.interval_ns, SPACING_TOLERANCE
+        for index in range(self.checked + 1, newest + 1):
+            if abs(stamps[index] - origin - (index - self.anchor) * interval) > (
+                    tolerance * interval):
+                self.off_grid = index
+                return False
+            self.checked = index
+        return True
 
 
 def _uniform(stamps, first, last, interval_ns):

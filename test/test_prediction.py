@@ -54,6 +54,7 @@ def test_predicts_sinusoids_and_polynomials_exactly(signal, period_ms):
         interval, rows = predictor.samples_past(samples, newest, 10 * MS)
         steps = math.ceil(10 * MS / period)
         assert interval == pytest.approx(period, rel=1e-12)
+        rows = np.array(rows)
         assert rows.shape == (steps + 1, 4)
         truth = signal((newest + np.arange(steps + 1)) * period * 1e-9)
         scale = np.ptp(signal(np.arange(400) * period * 1e-9), axis=0) + 1.0
@@ -63,7 +64,7 @@ def test_predicts_sinusoids_and_polynomials_exactly(signal, period_ms):
 def test_a_window_of_constant_channels_is_held():
     samples = filled(lambda t: np.stack((0.2 + 0 * t, 0 * t, 0 * t, 0 * t), axis=-1), 300)
     _, rows = Predictor(JOINTS).samples_past(samples, 299, 10 * MS)
-    assert np.array_equal(rows, np.tile([0.2, 0.0, 0.0, 0.0], (11, 1)))
+    assert np.array_equal(np.array(rows), np.tile([0.2, 0.0, 0.0, 0.0], (11, 1)))
 
 
 def test_is_refused_where_the_cubic_predicted_the_latest_samples_better():
