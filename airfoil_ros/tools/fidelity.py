@@ -92,6 +92,18 @@ def errors_percent(loads, reference, skip=0):
     return out
 
 
+def beyond_limit(loads, inputs, limit_ns):
+    """Return which loads' instants lay further than ``limit_ns`` past the newest sample.
+
+    The newest sample received before each load's tick: ``loads`` and ``inputs``
+    are columns of the node's log (``bag.columns``), the loads' stamps (their
+    instants) and log times (their ticks), the samples' stamps and receive
+    times. The node holds such instants: no extrapolation reaches them.
+    """
+    known = np.searchsorted(inputs.log_ns, loads.log_ns, side='left') - 1
+    return loads.stamp_ns - inputs.stamp_ns[known.clip(0)] > limit_ns
+
+
 def plot_live_offline(path, stamps_ns, live, offline, seconds):
     """Plot the last ``seconds`` of C_N and C_M, live and offline, and their difference."""
     import matplotlib

@@ -43,7 +43,7 @@ FIDELITY_HEADER = (
     f"{'gap ms':>6s} | "
     f"{'extrap':>6s} {'beyond':>6s} {'corr':>5s} {'p99.9 ms':>8s} {'> delay':>7s} | "
     f"{'outside stalls: C_N rms, max, C_M rms, max':>44s} | "
-    f"{'within limit: C_N max, C_M max':>30s}\n"
+    f"{'within limit: C_N rms, max, C_M rms, max':>40s}\n"
     '  (errors as % of amplitude against the converged solution of the commanded motion '
     "at the loads' stamps: live / offline = simulate at the node's instants on exact "
     'samples; underruns: instants no received sample reached when due (as the node counts '
@@ -65,7 +65,8 @@ FIDELITY_HEADER = (
     'extrapolation_limit past the newest sample (held), the corrections; p99.9, > delay: '
     "the samples' latency (receive - stamp) p99.9 and the share later than input_delay; "
     'within limit: live errors without the instants further than extrapolation_limit past '
-    'the newest sample received before their tick, and the share of loads kept)')
+    'the newest sample received before their tick (held), the share of loads kept, and the '
+    "held instants that no floor stall explains (as for outside, with the limit's reach))")
 
 
 def fidelity_case(mode, node_rate, motion_rate, duration_s, extra_args=()):
@@ -142,8 +143,9 @@ def fidelity_case(mode, node_rate, motion_rate, duration_s, extra_args=()):
                                                                delay_ns, stalls)
         # The issue's other exception: instants further than extrapolation_limit past
         # the newest sample received before their tick (held: no method knows them).
-        known = np.searchsorted(inputs.log_ns, loads.log_ns[keep], side='left') - 1
-        within = stamps - sent[known.clip(0)] <= limit_ns
+        within = ~fidelity.beyond_limit(loads, inputs, limit_ns)[keep]
+        values['held_outside'] = underruns_outside_stalls(stamps, sent, inputs.log_ns,
+                                                          delay_ns, stalls, limit_ns)
         values['within_share'] = float(np.mean(within))
         values['within'] = fidelity.errors_percent(live[within], reference[within])
     else:
@@ -188,19 +190,21 @@ def late_instants(log_ns, stamp_ns, keep, delay_ns):
     return f'{waited}/{int(np.count_nonzero(late)) - waited}'
 
 
-def underruns_outside_stalls(instants, sample_stamps, receives, delay_ns, stalls):
+def underruns_outside_stalls(instants, sample_stamps, receives, delay_ns, stalls, reach_ns=0):
     """Count the instants whose samples came late where the floor shows no stall > the delay.
 
     An instant underruns when no sample stamped at or after it was received by
     the time it is due, ``instant + delay`` (samples arrive in stamp order); a
     floor stall ([due, woken] wall-clock times [ns], each longer than the delay)
     explains it when it overlaps [instant - delay, instant + delay], the span in
-    which the missing sample should have been sent and received.
+    which the missing sample should have been sent and received. With
+    ``reach_ns`` (extrapolation_limit): the instants no sample stamped after
+    ``instant - reach`` reached (held), and spans from ``instant - reach - delay``.
     """
     known = np.searchsorted(receives, instants + delay_ns, side='left') - 1
     newest = np.where(known >= 0, sample_stamps[known.clip(0)], np.iinfo(np.int64).min)
-    underran = newest < instants
-    begin, end = instants[underran] - delay_ns, instants[underran] + delay_ns
+    underran = newest < instants - reach_ns
+    begin, end = instants[underran] - reach_ns - delay_ns, instants[underran] + delay_ns
     if not stalls.size:
         return int(begin.size)
     order = np.argsort(stalls[:, 0])
@@ -258,11 +262,13 @@ def correction_cost_us(instants=20, repeats=200):
 
 
 def _within_limit(values):
-    """Return the cells of the loads within extrapolation_limit: C_N, C_M max (share kept)."""
+    """Return the cells of the loads within extrapolation_limit: C_N, C_M rms, max (share)."""
     if 'within' not in values:
         return 'n/a'
-    return (' '.join(f"{values['within'][name][1]:6.3f}" for name in ('cn', 'cm'))
-            + f" ({100 * values['within_share']:.2f} %)")
+    return (' '.join(f"{values['within'][name][i]:6.3f}" for name in ('cn', 'cm')
+                     for i in (0, 1))
+            + f" ({100 * values['within_share']:.2f} %; {values['held_outside']} held outside "
+            'stalls)')
 
 
 def _seconds_ns(node_args, name):

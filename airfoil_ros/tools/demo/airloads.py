@@ -24,11 +24,13 @@ import subprocess
 import sys
 import time
 
+from airfoil_ros.bag.columns import read_columns
 from airfoil_ros.bag.reader import read_summary
 from airfoil_ros.bag.record import AIRLOADS_FIELDS
 from airfoil_ros.bag.rosbag2 import BagError
 from airfoil_ros.bag.writer import new_log
 from airfoil_ros.model import AirfoilParams
+from airfoil_ros.nodes.parameters import defaults
 from airfoil_ros.tools import fidelity
 from airfoil_ros.tools.processes import (
     config_file, demo_domain_id, executable, stop_processes,
@@ -168,7 +170,8 @@ def run_demo(duration_s, mcap_path, print_line=print, inputs='joint_states'):
             print_line(f'log: {log_file} ({written} messages in the file)')
     _compare_with_offline(summary, fidelity.motion_values(motion_file, output=output,
                                                           time_origin_ns=origin_ns),
-                          log_file, print_line, stopped_ns)
+                          log_file, print_line, stopped_ns,
+                          None if output == 'topics' else '/' + INPUT_TOPICS[inputs])
     if values:
         print_line(_verdict_line(values))
     return status
@@ -229,8 +232,12 @@ def _input_line(values):
             f"{values.get('input_later_than_delay_percent_total')} % later than input_delay")
 
 
-def _compare_with_offline(summary, motion, log_file, print_line, stopped_ns):
-    """Print live against offline per load and plot the last cycles beside the log."""
+def _compare_with_offline(summary, motion, log_file, print_line, stopped_ns, input_topic):
+    """Print live against offline per load and plot the last cycles beside the log.
+
+    With stamped inputs (``input_topic``) and a log, also without the instants the
+    node held beyond extrapolation_limit (``fidelity.beyond_limit``).
+    """
     stamps = np.array(summary.stamps, dtype=np.int64)
     # The commanded motion from its origin until the processes are told to stop.
     # From 0.5 s past the motion's start or the first load, whichever is later (the
@@ -247,6 +254,17 @@ def _compare_with_offline(summary, motion, log_file, print_line, stopped_ns):
                'loads, at their stamps), as % of each amplitude:')
     for name, (rms, largest) in errors.items():
         print_line(f'  C_{name[1:].upper()}: rms {rms:7.3f} %, max {largest:7.3f} %')
+    if log_file is not None and input_topic is not None:
+        columns = read_columns(log_file, ['/airloads', input_topic])
+        limit_ns = round(defaults()['extrapolation_limit'] * 1e9)
+        held = columns['/airloads'].stamp_ns[fidelity.beyond_limit(
+            columns['/airloads'], columns[input_topic], limit_ns)]
+        within = ~np.isin(stamps, held)
+        print_line(f'  without the {stamps.size - np.count_nonzero(within)} instants held '
+                   f'beyond extrapolation_limit: ' + ', '.join(
+                       f'C_{name[1:].upper()} rms {rms:.3f} %, max {largest:.3f} %'
+                       for name, (rms, largest) in fidelity.errors_percent(
+                           live[within], offline[within]).items() if name in ('cn', 'cm')))
     if log_file is not None:
         plot = Path(log_file).with_suffix('.png')
         fidelity.plot_live_offline(plot, stamps, live, offline, 0.3)
