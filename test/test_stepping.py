@@ -274,3 +274,21 @@ def test_live_steps_take_the_cubic_hold_with_the_interpolant_rates():
                                  / (0.5 * np.ptp(reference.cm[400:])))
     assert errors['hermite'] < 1e-4                   # < 0.01 % of the amplitude
     assert errors['linear'] > 50 * errors['hermite']  # first-order hold: ~0.5 %
+
+
+def test_the_prediction_extrapolates_a_periodic_motion_as_its_samples_would():
+    # A stall of 9.5 ms after 300 samples (the prediction needs 146): instants
+    # 300 .. 307 ms are stepped on extrapolated inputs, within the 10 ms limit.
+    receives = late_burst(count=500, first=300, arrival_ms=309.5)
+    exact, _ = drive(Stepper(run_config('extrapolate')), [i * MS + 200_000 for i in range(500)],
+                     320)
+    errors = {}
+    for extrapolation in ('prediction', 'hermite'):
+        stepper = Stepper(run_config('extrapolate', extrapolation=extrapolation))
+        loads, _ = drive(stepper, receives, 320)
+        assert stepper.counts['extrapolated'] == 8 and stepper.counts['extrapolated_held'] == 0
+        errors[extrapolation] = max(
+            np.max(np.abs(loads[t][3:5] - exact[t][3:5]) / np.ptp(
+                [value[3:5] for value in exact.values()], axis=0))
+            for t in range(300 * MS, 308 * MS, MS))
+    assert errors['prediction'] < 1e-9 and errors['hermite'] > 1e-3     # the cubic: 0.7 %

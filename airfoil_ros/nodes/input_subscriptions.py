@@ -360,6 +360,9 @@ class InputSubscriptions:
             values['corrections_abandoned'] = counts['corrections_abandoned']
             values['inputs_clipped'] = counts['inputs_clipped']
             values['input_clock_steps'] = aligned.samples.clock_steps
+            if aligned.predictor is not None:      # extrapolation 'prediction'
+                values['prediction_fits'] = aligned.predictor.fits
+                values['prediction_refused'] = aligned.predictor.rejected
             values['input_stamps_in_future'] = self.clock_rejected
             if self.clock_rejected:
                 problems.append(f'{self.clock_rejected} samples stamped beyond '
