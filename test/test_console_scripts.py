@@ -12,6 +12,7 @@ import sys
 import threading
 import time
 
+from airfoil_ros.bag.columns import read_columns
 from airfoil_ros.bag.record import AIRLOADS_FIELDS
 from airfoil_ros.model import AirfoilParams, simulate
 import numpy as np
@@ -133,13 +134,18 @@ def _drive(probe, node_args, motion_args, input_topic, count):
     return [output for _, output in results]
 
 
-def test_motion_node_drives_airloads_node_in_real_time(probe):
-    _drive(probe, ['-p', 'rate_hz:=1000.0'], ['-p', 'motion:=pitch'], 'alpha', 1500)
+def test_motion_node_drives_airloads_node_in_real_time(probe, tmp_path):
+    log = tmp_path / 'drive.mcap'
+    _drive(probe, ['-p', 'rate_hz:=1000.0', '-p', f'mcap_path:={log}'], ['-p', 'motion:=pitch'],
+           'alpha', 1500)
     # Every tick carries the inputs it used: re-running the model over them at the
     # recorded tick times (gaps of missed ticks included) must reproduce the loads.
-    stamps = np.array([_stamp(m) for m in probe.airloads], dtype=np.int64)
+    # From the node's own log, which holds every tick: a listener under load can
+    # lose a message, and a lost tick is not a missed one (the node stepped it).
+    loads = read_columns(log, ['/airloads'])['/airloads']
+    stamps, got = loads.stamp_ns, loads.position
+    assert stamps.size >= 1500 and len(probe.airloads) >= 1500
     assert np.all(np.diff(stamps) % 1_000_000 == 0) and np.all(np.diff(stamps) > 0)
-    got = np.array([m.position for m in probe.airloads])
     fields = dict(zip(AIRLOADS_FIELDS, got.T))
     expected = simulate(PARAMS, (stamps - stamps[0]) * 1e-9, fields['alpha'], fields['q'],
                         fields['mach'])
