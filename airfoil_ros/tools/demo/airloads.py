@@ -107,8 +107,7 @@ def run_demo(duration_s, mcap_path, print_line=print, inputs='joint_states'):
     executor.add_node(summary)
     print_line('demo: harmonic pitch 5 deg +- 5 deg (+0.5 deg 3rd harmonic), M = 0.4, '
                f'k = 0.075, model at 1 kHz, inputs {inputs}'
-               + (', input_delay 2 ms, underrun_policy extrapolate, interpolation hermite'
-                  if inputs != 'topics' else ''))
+               + (_stamped_settings(defaults()) if inputs != 'topics' else ''))
     print_line(f"{'t [s]':>6s} {'alpha [deg]':>11s} {'C_N':>8s} {'C_M':>8s} {'C_C':>8s} "
                f"{'C_D':>8s} {'msgs':>6s}")
     start = None
@@ -175,6 +174,13 @@ def run_demo(duration_s, mcap_path, print_line=print, inputs='joint_states'):
     if values:
         print_line(_verdict_line(values))
     return status
+
+
+def _stamped_settings(values):
+    """Return the stamped input path's settings the demo runs with (the node's defaults)."""
+    return (f", input_delay {values['input_delay'] * 1e3:g} ms, underrun_policy "
+            f"{values['underrun_policy']} (extrapolation {values['extrapolation']}), "
+            f"interpolation {values['interpolation']}")
 
 
 def _count(values, key):
