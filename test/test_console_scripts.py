@@ -316,6 +316,10 @@ def test_joint_states_on_the_defaults_give_the_offline_loads_of_the_motion(probe
     for name in ('cn', 'cm'):
         rms, largest = errors[name]
         assert rms <= 0.1 and largest <= 2.0, (name, errors, held.size)
+    # Replay re-runs predictions and corrections from the logged receive times.
+    from airfoil_ros.bag.replay import read_recording, replay_run
+    _, replayed = replay_run(read_recording(log))
+    np.testing.assert_allclose(replayed, loads.position[:, 3:7], rtol=0, atol=1e-12)
 
 
 def test_demo_compares_live_with_offline_and_counts_the_finished_file(tmp_path):
