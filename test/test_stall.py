@@ -24,11 +24,13 @@ from scipy.integrate import solve_ivp
 CHORD, SOUND = 0.61, 340.0
 NACA = stall_cases.naca0012_table()
 STALL = StallParams(NACA)
-# The refinements (S20), (S21), (S26), (S29) switched on, with large delays.
+# The refinements (S20), (S21), (S26), (S29), (S30) switched on, with large delays.
 REFINEMENTS = ('reattach_delay_deg', 'onset_delay_deg', 'rate_saturation', 'moment_k1_shift',
-               'moment_k2_shift', 'reattach_gate')
+               'moment_k2_shift', 'reattach_gate', 'hysteresis_reattach_deg',
+               'hysteresis_onset_deg')
 REFINED = StallParams(NACA, reattach_delay_deg=4.0, onset_delay_deg=3.0, rate_saturation=0.02,
-                      moment_k1_shift=0.05, moment_k2_shift=-0.04, reattach_gate=1.0)
+                      moment_k1_shift=0.05, moment_k2_shift=-0.04, reattach_gate=1.0,
+                      hysteresis_reattach_deg=1.0, hysteresis_onset_deg=1.5)
 PARAMS = AirfoilParams(chord=CHORD, speed_of_sound=SOUND)
 
 
@@ -174,6 +176,35 @@ def test_stepper_equals_simulate_stall_through_deep_stall(swing, initial, stall)
     assert final.f_moment == pytest.approx(states['f_moment'][-1], abs=1e-12)
     assert np.ptp(states['f_moment'] - states['f_lagged']) > 0.1     # f_m is its own lag
     assert final.tau_v == pytest.approx(states['tau_v'][-1], abs=1e-9)
+
+
+@pytest.mark.parametrize('q', (1e-7, 0.02), ids=('quasi-static', 'beyond-saturation'))
+def test_hysteresis_delays_act_at_any_pitch_rate_and_not_at_a_held_angle(q):
+    # (S30): f' is the table's f at alpha_f moved by the (S20) delay times min(|r| / r0, 1)
+    # plus the rate-independent delay, toward alpha0 on the upstroke, away from it on the
+    # downstroke (after a stall: memory 1); the onset margin (S21) gains C_N_alpha times
+    # the onset one; at q = 0 f' is the table's f at alpha_f and there is no margin.
+    p = NACA.at_mach(0.3)
+    alpha, alpha_f = math.radians(15.0), math.radians(14.0)
+    saturated = min(abs(q) / 2 / REFINED.rate_saturation, 1.0)
+    onset = math.radians(REFINED.onset_delay_deg * saturated + REFINED.hysteresis_onset_deg)
+    reattach = math.radians(REFINED.reattach_delay_deg * saturated
+                            + REFINED.hysteresis_reattach_deg)
+    f = p.separation
+    up = stall_module._separation_input_float(REFINED, p, alpha_f, alpha, q, 0.0)[0]
+    down = stall_module._separation_input_float(REFINED, p, alpha_f, alpha, -q, 1.0)[0]
+    held = stall_module._separation_input_float(REFINED, p, alpha_f, alpha, 0.0, 1.0)[0]
+    assert up == pytest.approx(f(alpha_f - onset), abs=1e-12)
+    assert down == pytest.approx(f(alpha_f + reattach), abs=1e-12)
+    assert held == pytest.approx(f(alpha_f), abs=1e-12)
+    assert up > f(alpha_f) + 0.05 and down < f(alpha_f) - 0.05         # the delays act
+    margin = stall_module._onset_margin_float(REFINED, p, alpha, q)
+    assert margin == pytest.approx(p.cn_alpha * onset, abs=1e-12)
+    assert stall_module._onset_margin_float(REFINED, p, alpha, 0.0) == 0.0
+    arrays = stall_module._separation_input(REFINED, NACA, np.array([alpha_f] * 3),
+                                            np.array([alpha] * 3), np.array([q, -q, 0.0]),
+                                            p.alpha0, 0.3, np.array([0.0, 1.0, 1.0]))[0]
+    np.testing.assert_allclose(arrays, [up, down, held], rtol=0, atol=1e-12)
 
 
 def test_reattachment_delay_waits_for_a_stall_with_the_gate():
