@@ -26,11 +26,10 @@ NACA = stall_cases.naca0012_table()
 STALL = StallParams(NACA)
 # The refinements (S20), (S21), (S26), (S29), (S30) switched on, with large delays.
 REFINEMENTS = ('reattach_delay_deg', 'onset_delay_deg', 'rate_saturation', 'moment_k1_shift',
-               'moment_k2_shift', 'reattach_gate', 'hysteresis_reattach_deg',
-               'hysteresis_onset_deg')
+               'moment_k2_shift', 'reattach_gate', 'hysteresis_onset_deg')
 REFINED = StallParams(NACA, reattach_delay_deg=4.0, onset_delay_deg=3.0, rate_saturation=0.02,
                       moment_k1_shift=0.05, moment_k2_shift=-0.04, reattach_gate=1.0,
-                      hysteresis_reattach_deg=1.0, hysteresis_onset_deg=1.5)
+                      hysteresis_onset_deg=1.5)
 PARAMS = AirfoilParams(chord=CHORD, speed_of_sound=SOUND)
 
 
@@ -180,16 +179,15 @@ def test_stepper_equals_simulate_stall_through_deep_stall(swing, initial, stall)
 
 @pytest.mark.parametrize('q', (1e-7, 0.02), ids=('quasi-static', 'beyond-saturation'))
 def test_hysteresis_delays_act_at_any_pitch_rate_and_not_at_a_held_angle(q):
-    # (S30): f' is the table's f at alpha_f moved by the (S20) delay times min(|r| / r0, 1)
-    # plus the rate-independent delay, toward alpha0 on the upstroke, away from it on the
-    # downstroke (after a stall: memory 1); the onset margin (S21) gains C_N_alpha times
-    # the onset one; at q = 0 f' is the table's f at alpha_f and there is no margin.
+    # (S30): on the upstroke f' is the table's f at alpha_f moved toward alpha0 by the (S20)
+    # delay times min(|r| / r0, 1) plus the rate-independent one, and the onset margin (S21)
+    # is C_N_alpha times both; the downstroke (after a stall: memory 1) has (S20)'s delay
+    # alone; at q = 0 f' is the table's f at alpha_f and there is no margin.
     p = NACA.at_mach(0.3)
     alpha, alpha_f = math.radians(15.0), math.radians(14.0)
     saturated = min(abs(q) / 2 / REFINED.rate_saturation, 1.0)
     onset = math.radians(REFINED.onset_delay_deg * saturated + REFINED.hysteresis_onset_deg)
-    reattach = math.radians(REFINED.reattach_delay_deg * saturated
-                            + REFINED.hysteresis_reattach_deg)
+    reattach = math.radians(REFINED.reattach_delay_deg * saturated)
     f = p.separation
     up = stall_module._separation_input_float(REFINED, p, alpha_f, alpha, q, 0.0)[0]
     down = stall_module._separation_input_float(REFINED, p, alpha_f, alpha, -q, 1.0)[0]
@@ -197,7 +195,8 @@ def test_hysteresis_delays_act_at_any_pitch_rate_and_not_at_a_held_angle(q):
     assert up == pytest.approx(f(alpha_f - onset), abs=1e-12)
     assert down == pytest.approx(f(alpha_f + reattach), abs=1e-12)
     assert held == pytest.approx(f(alpha_f), abs=1e-12)
-    assert up > f(alpha_f) + 0.05 and down < f(alpha_f) - 0.05         # the delays act
+    assert up > f(alpha_f) + 0.05                                      # the delay acts
+    assert q < 0.01 or down < f(alpha_f) - 0.05
     margin = stall_module._onset_margin_float(REFINED, p, alpha, q)
     assert margin == pytest.approx(p.cn_alpha * onset, abs=1e-12)
     assert stall_module._onset_margin_float(REFINED, p, alpha, 0.0) == 0.0

@@ -58,8 +58,7 @@ DEFAULT_BOUNDS = {'t_p': (0.3, 8.0), 't_f': (0.3, 20.0), 't_v': (0.5, 30.0),
                   'delta_alpha1_deg': (0.0, 8.0), 'reattach_delay_deg': (0.0, 12.0),
                   'onset_delay_deg': (0.0, 8.0), 'rate_saturation': (0.002, 0.1),
                   'moment_k1_shift': (-0.3, 0.3), 'moment_k2_shift': (-0.3, 0.3),
-                  'reattach_gate': (0.0, 1.0), 'hysteresis_reattach_deg': (0.0, 8.0),
-                  'hysteresis_onset_deg': (0.0, 8.0)}
+                  'reattach_gate': (0.0, 1.0), 'hysteresis_onset_deg': (0.0, 8.0)}
 # Residual weights per coefficient: C_M errors are about a third of C_L's (the targets
 # 0.06 and 0.02), so weight 3 makes them count alike; C_D is not fitted by default.
 DEFAULT_WEIGHTS = {'lift': 1.0, 'cm': 3.0, 'cd': 0.0}

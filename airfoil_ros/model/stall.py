@@ -84,9 +84,9 @@ __all__ = ['CONSTANT_NAMES', 'REMOVED_CONSTANTS', 'STALL_FIELDS', 'STALL_STATE_N
 CONSTANT_NAMES = ('t_p', 't_f', 't_v', 't_vl', 'x_cp_vortex', 'delta_alpha1_deg',
                   'reattach_delay_deg', 'onset_delay_deg', 'rate_saturation',
                   'moment_k1_shift', 'moment_k2_shift', 'reattach_gate',
-                  'hysteresis_reattach_deg', 'hysteresis_onset_deg')
+                  'hysteresis_onset_deg')
 NONNEGATIVE_CONSTANTS = ('delta_alpha1_deg', 'reattach_delay_deg', 'onset_delay_deg',
-                         'reattach_gate', 'hysteresis_reattach_deg', 'hysteresis_onset_deg')
+                         'reattach_gate', 'hysteresis_onset_deg')
 SIGNED_CONSTANTS = ('moment_k1_shift', 'moment_k2_shift')
 # Constants of refinements measured and not kept, (S22)-(S25), (S27), (S28) of
 # ``doc/dynamic_stall.md``, with the value that switched each off. Older table files and
@@ -148,11 +148,11 @@ class StallParams:
         multiplied by ``1 - g (1 - m)``, m the stall memory (``StallState.stall_memory``):
         1 from a stall onset until the angle moves away from alpha0 again unstalled, 0
         otherwise. g = 1: a flow that has not stalled reattaches without delay.
-    hysteresis_reattach_deg, hysteresis_onset_deg : float
-        Delays of reattachment and separation independent of the pitch rate [deg], >= 0
-        (S30, a refinement; 0: off): added to those of (S20) (and the onset one to the
-        margin of (S21)) whenever the angle moves (q != 0), the reattachment one gated
-        by (S29) as well; the quasi-static hysteresis of the separation point.
+    hysteresis_onset_deg : float
+        Separation delay independent of the pitch rate [deg], >= 0 (S30, a refinement; 0:
+        off): while the angle moves away from alpha0 (at any q != 0) it is added to the
+        onset delay of (S20), and C_N_alpha times it to the onset margin of (S21): a
+        hysteresis of the separation point; held angles (q = 0) still return the table.
     The factors on T_f and T_v (S18) are OpenFAST's (``T_F_FACTORS``, ``T_V_FACTORS``).
     """
 
@@ -169,7 +169,6 @@ class StallParams:
     moment_k1_shift: float = 0.0
     moment_k2_shift: float = 0.0
     reattach_gate: float = 0.0
-    hysteresis_reattach_deg: float = 0.0
     hysteresis_onset_deg: float = 0.0
 
     def __post_init__(self):
@@ -192,8 +191,7 @@ class StallParams:
             raise ParameterError(f'reattach_gate = {self.reattach_gate} must lie in [0, 1]')
         # Derived values, computed once (the stepper reads them every step).
         delays = tuple(math.radians(getattr(self, name)) for name in (
-            'reattach_delay_deg', 'onset_delay_deg', 'hysteresis_reattach_deg',
-            'hysteresis_onset_deg'))
+            'reattach_delay_deg', 'onset_delay_deg', 'hysteresis_onset_deg'))
         delays = delays if any(delays) else None
         object.__setattr__(self, '_derived', (math.radians(self.delta_alpha1_deg), delays))
 
@@ -204,10 +202,7 @@ class StallParams:
 
     @property
     def rate_delays(self):
-        """Return the delays [rad] of (S20) and (S30), or None when all are 0.
-
-        (reattachment, onset) of (S20), then (reattachment, onset) of (S30).
-        """
+        """Return (S20)'s (reattachment, onset) and (S30)'s delays [rad]; None if all 0."""
         return self._derived[1]
 
     def constants(self):
@@ -316,21 +311,21 @@ def _onset_margin(stall, cn_alpha, alpha0, alpha, q):
     ``_onset_margin_float``.
     """
     delays = stall.rate_delays
-    if delays is None or delays[1] == delays[3] == 0.0:
+    if delays is None or delays[1] == delays[2] == 0.0:
         return 0.0
     amount = cn_alpha * (delays[1] * np.minimum(abs(q) * (0.5 / stall.rate_saturation), 1.0)
-                         + delays[3])                                          # (S30)
+                         + delays[2])                                          # (S30)
     return np.where(q * (alpha - alpha0) > 0.0, amount, 0.0)
 
 
 def _onset_margin_float(stall, polar, alpha, q):
     """(S21) ``_onset_margin`` for floats (the stepper)."""
     delays = stall.rate_delays
-    if (delays is None or delays[1] == delays[3] == 0.0
+    if (delays is None or delays[1] == delays[2] == 0.0
             or not q * (alpha - polar.alpha0) > 0.0):
         return 0.0
     return polar.cn_alpha * (delays[1] * min(abs(q) * (0.5 / stall.rate_saturation), 1.0)
-                             + delays[3])                                      # (S30)
+                             + delays[2])                                      # (S30)
 
 
 def _circulatory(params, z, polar):
@@ -400,11 +395,12 @@ def _separation_input_float(stall, polar, alpha_f, alpha, q, memory):
     if delays is None or moving == 0.0:
         return f_static, dcn, dcm, f_static
     if moving < 0.0:
-        amount = delays[0] * min(abs(q) * (0.5 / stall.rate_saturation), 1.0) + delays[2]
+        amount = delays[0] * min(abs(q) * (0.5 / stall.rate_saturation), 1.0)
         if stall.reattach_gate:
             amount *= 1.0 - stall.reattach_gate * (1.0 - memory)               # (S29)
     else:
-        amount = -delays[1] * min(abs(q) * (0.5 / stall.rate_saturation), 1.0) - delays[3]
+        amount = -delays[1] * min(abs(q) * (0.5 / stall.rate_saturation), 1.0) \
+            - delays[2]                                                        # (S30)
     shifted = alpha_f + (amount if alpha - polar.alpha0 >= 0.0 else -amount)
     return polar.separation(shifted), dcn, dcm, f_static
 
@@ -426,11 +422,12 @@ def _separation_input(stall, table, alpha_f, alpha, q, alpha0, mach, memory):
     offset = alpha - alpha0
     moving = q * offset
     saturated = np.minimum(np.abs(q) * 0.5 / stall.rate_saturation, 1.0)
-    reattach = delays[0] * saturated + delays[2]                               # (S30)
+    reattach = delays[0] * saturated
     if stall.reattach_gate:
         reattach = reattach * (1.0 - stall.reattach_gate * (1.0 - memory))    # (S29)
     amount = np.where(moving < 0.0, reattach,
-                      np.where(moving > 0.0, -(delays[1] * saturated + delays[3]), 0.0))
+                      np.where(moving > 0.0, -(delays[1] * saturated + delays[2]),  # (S30)
+                               0.0))
     shifted = alpha_f + np.where(offset >= 0.0, amount, -amount)
     return table.static(shifted, mach, ('f',))[0], dcn, dcm, f_static
 
