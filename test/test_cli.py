@@ -134,7 +134,10 @@ def _metadata_bag(path, node_parameters, inputs=None):
     ({'input_mode': 'stamped', 'input_delay': 0.005, 'q_source': 'derivative'},
      'inputs stamped (q from the derivative of alpha), input_delay 0.005 s'),
     ({'input_mode': 'topics'}, "inputs topics (q from the 'q' topic)"),
-], ids=('joint_states', 'stamped-derivative', 'topics'))
+    ({'input_mode': 'joint_states'},
+     'inputs joint_states (q from the joint velocities), input_delay 0.002 s, '
+     'underrun_policy extrapolate (extrapolation prediction), interpolation hermite'),
+], ids=('joint_states', 'stamped-derivative', 'topics', 'defaults'))
 @pytest.mark.parametrize('logged', (False, True), ids=('parameters', 'input-config'))
 def test_defect18_7_info_names_the_input_path(tmp_path, capfd, changes, expected, logged):
     # `info` said "q from topic" for a joint_states bag and showed neither the input mode

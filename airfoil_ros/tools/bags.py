@@ -185,20 +185,23 @@ def _inputs_text(data):
             mode, delay_s = config['mode'], config['delay_ns'] * 1e-9
             derivative, policy, interpolation = (
                 config['derivative_q'], config['underrun_policy'], config['interpolation'])
+            extrapolation = config.get('extrapolation', 'hermite')    # logs before it
         else:                                       # older logs: the node's parameters
             from airfoil_ros.bag.replay import node_parameters
             values = node_parameters(data)
             mode, delay_s = values['input_mode'], float(values['input_delay'])
             derivative = values['q_source'] == 'derivative'
             policy, interpolation = values['underrun_policy'], values['interpolation']
+            extrapolation = values.get('extrapolation', 'hermite')
     except (KeyError, ValueError, TypeError, AttributeError) as error:
         return (f"q from {data.get('q_source', '?')} (input config unreadable: "
                 f'{type(error).__name__}: {error})')
     q_from = _Q_FROM.get((mode, derivative), 'q from the derivative of alpha')
     text = f'inputs {mode} ({q_from})'
     if mode != 'topics':
-        text += (f', input_delay {delay_s:g} s, underrun_policy {policy}, '
-                 f'interpolation {interpolation}')
+        text += (f', input_delay {delay_s:g} s, underrun_policy {policy}'
+                 + (f' (extrapolation {extrapolation})' if policy == 'extrapolate' else '')
+                 + f', interpolation {interpolation}')
     return text
 
 
