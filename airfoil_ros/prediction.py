@@ -93,20 +93,22 @@ class LinearPrediction:
 
     @staticmethod
     def _fit(scaled):
-        """Least-squares a_i (oldest lag first) and each channel's c of (P1)."""
+        """Least-squares a_i (oldest lag first) and each channel's c of (P1).
+
+        The intercepts are eliminated in closed form (Frisch-Waugh): with each
+        channel's rows centred on their means (lags and target), the a_i solve
+        the least squares of the channels together, and c = mean(x_k) - a .
+        mean(lags) for each.
+        """
         count, channels = scaled.shape
         if channels == 0:
             return np.zeros(ORDER), np.zeros(0)
-        # Rows k = ORDER .. count - 1 of every channel: [x_{k-p} .. x_{k-1}, one-hot c] -> x_k
+        # Rows k = ORDER .. count - 1 of every channel: [x_{k-p} .. x_{k-1}] -> x_k
         lagged = sliding_window_view(scaled, ORDER + 1, axis=0)   # (rows, channels, p + 1)
-        rows = lagged.shape[0]
-        design = np.zeros((channels, rows, ORDER + channels))
-        design[:, :, :ORDER] = lagged[:, :, :ORDER].transpose(1, 0, 2)
-        design[np.arange(channels), :, ORDER + np.arange(channels)] = 1.0
-        target = lagged[:, :, ORDER].T
-        solution = np.linalg.lstsq(design.reshape(channels * rows, -1), target.ravel(),
-                                   rcond=None)[0]
-        return solution[:ORDER], solution[ORDER:]
+        means = lagged.mean(axis=0)                                 # (channels, p + 1)
+        centred = (lagged - means).reshape(-1, ORDER + 1)
+        lags = np.linalg.lstsq(centred[:, :ORDER], centred[:, ORDER], rcond=None)[0]
+        return lags, means[:, ORDER] - means[:, :ORDER] @ lags
 
     @staticmethod
     def _prediction_rows(lags, steps):
