@@ -177,6 +177,8 @@ class _Plan(NamedTuple):
     new: np.ndarray         # the new driving inputs v, (8, N)
     window: np.ndarray      # the weights' window of slots
     terms: np.ndarray       # the products of the weights and the window
+    terms_rows: np.ndarray  # the same, a row a slot, (3 or 5, 8 N)
+    ones: np.ndarray        # (3 or 5,) ones: the sum over the slots, one product
 
 
 # The rows of v that are alpha and q themselves (``_INPUT_MAP``).
@@ -200,6 +202,8 @@ _TURNS = (
     _Turn(4, 2, slice(2, 5), (_W0, _E, _W1), slice(2, 7), (_W0, _E, _W1, _S0, _S1),
           slice(4, 7), _drives(0, 1, 2)),
 )
+# Added to alpha: the arguments of sin(alpha) and cos(alpha) = sin(alpha + pi/2), (2, 1).
+_QUARTER_TURN = np.array([[0.0], [0.5 * math.pi]])
 # The weight of the dot product that tells finite inputs (``BatchModel._inputs``).
 _TINY = 2.0 ** -1000
 # Cached weights of distinct (hold, Mach, step) kept at most (a Mach that varies at
@@ -350,17 +354,16 @@ class BatchModel(Sections):
         self._mach_low, self._mach_high = low_high[:, 0], low_high[:, 1]
         self._slots = slots = np.zeros((SLOTS, 8, n))
         self._lags = slots[LAGS]
+        self._lags_flat = self._lags.reshape(-1)
         terms = np.empty((5, 8, n))
         self._plans = tuple(tuple(
-            _Plan(drives, driven, slots[turn.new], slots[window],
-                  terms[:window.stop - window.start])
-            for drives, driven, window in (
-                (_INPUT_MAP, slots[turn.new], turn.linear),
-                (turn.cubic_drives, slots[turn.cubic_block].reshape(24, n), turn.cubic)))
+            _Plan(drives, driven, slots[turn.new], slots[window], terms[:size],
+                  terms[:size].reshape(size, -1), np.ones(size))
+            for drives, driven, window, size in (
+                (_INPUT_MAP, slots[turn.new], turn.linear, 3),
+                (turn.cubic_drives, slots[turn.cubic_block].reshape(24, n), turn.cubic, 5)))
             for turn in _TURNS)
-        self._tiny = {(rows, n): np.full(rows * n, _TINY) for rows in (2, 6)}
-        self._sin_cos = np.empty((2, n))
-        self._sin, self._cos = self._sin_cos
+        self._tiny = {(rows, n): np.full((rows, n), _TINY) for rows in (2, 6)}
         self._weights_cache = {}
         self._weights = self._weights_mach = self._weights_kind = None
         self._mach_given = self._mach_checked = None
@@ -427,7 +430,7 @@ class BatchModel(Sections):
         except (TypeError, ValueError):
             inputs = None
         tiny = self._tiny.get(None if inputs is None else inputs.shape)
-        if tiny is None or not math.isfinite(np.dot(inputs.reshape(-1), tiny)):
+        if tiny is None or not math.isfinite(np.vdot(inputs, tiny)):
             inputs = np.array(self._checked_inputs(alpha, q, start_rates, end_rates))
         np.dot(plan.drives, inputs, out=plan.driven)
 
@@ -578,8 +581,8 @@ class BatchModel(Sections):
                 weights = self._weights              # the usual step: nothing changed
             else:
                 weights = self._step_weights(cubic, mach, h)
-            np.add.reduce(np.multiply(weights[turn], plan.window, out=plan.terms), axis=0,
-                          out=lags)
+            np.multiply(weights[turn], plan.window, out=plan.terms)
+            np.dot(plan.ones, plan.terms_rows, out=self._lags_flat)     # the sum over slots
         self._turn = 1 - turn
         self._mach = mach
         gains, shared = self._outputs if mach is self._output_mach else (
@@ -587,12 +590,11 @@ class BatchModel(Sections):
         outputs = np.dot(gains, lags) if shared else np.einsum('kin,in->kn', gains, lags)
         cn, cc, cm, alpha_e = outputs
         # C_C = (C_N_alpha alpha_E) alpha_E; C_D = C_N sin(alpha) - C_C cos(alpha) is
-        # one product of the rows C_N, C_C
+        # one product of the rows C_N, C_C with (sin, cos)(alpha) = sin(alpha + (0,
+        # pi/2)): one sine of 2 N values (cos within an ulp of pi/2 in its argument)
         np.multiply(cc, alpha_e, out=cc)
-        alpha = plan.new[_ALPHA_ROW]
-        np.sin(alpha, out=self._sin)
-        np.cos(alpha, out=self._cos)
-        lift, chord = outputs[:2] * self._sin_cos
+        trig = np.add(plan.new[_ALPHA_ROW], _QUARTER_TURN)
+        lift, chord = np.multiply(outputs[:2], np.sin(trig, out=trig), out=trig)
         return _new_loads((cn, cm, cc, lift - chord))
 
 
