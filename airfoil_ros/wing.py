@@ -300,10 +300,12 @@ def coefficient_wrench(wing, coefficients, mach, speed_of_sound, density, per_se
     ``coefficients``: (3, N) or (3, T, N); the rest as ``wing_wrench``'s. One step
     costs four numpy calls: M^2, its product with the rows, one matrix-vector
     product for the six components and their factor 1/2 rho a^2
-    (``q_i c_i b_i C = 1/2 rho a^2 c_i b_i M_i^2 C``).
+    (``q_i c_i b_i C = 1/2 rho a^2 c_i b_i M_i^2 C``); with one Mach for all (a
+    float) three, the same floats.
     """
     weights = wing.wrench_weights
-    mach = np.asarray(mach, dtype=float)
+    if not isinstance(mach, float):
+        mach = np.asarray(mach, dtype=float)
     scaled = coefficients * (mach * mach)             # (3, [T,] N)
     if scaled.ndim == 2:                # one step: one product-sum for all six
         total = weights.of_coefficients_flat @ scaled.reshape(-1)

@@ -46,23 +46,41 @@ _SCALAR_FIELDS = ('chord', 'speed_of_sound', 'kr', 'a1', 'a2', 'b1', 'b2', 'a3',
 class BatchState:
     """What ``BatchModel`` carries between steps (arrays as in the module's table).
 
-    ``BatchState(z, alpha, q, mach)``. A state taken from a model also keeps the
-    model's own working lags, so that restoring it is exact; its ``z`` is
-    formed when first read.
+    ``BatchState(z, alpha, q, mach)``. A state taken from a model
+    (``BatchModel.state``) keeps a copy of the model's working slots (the lags y
+    and the driving inputs of both turns), so that restoring it is exact and, into
+    the model it came from, a copy back; its ``z``, ``alpha`` and ``q`` are formed
+    when first read.
     """
 
     _fields = ('z', 'alpha', 'q', 'mach')
 
     def __init__(self, z, alpha, q, mach):
-        self._z, self.alpha, self.q, self.mach = z, alpha, q, mach
+        self._z, self._alpha, self._q, self.mach = z, alpha, q, mach
         self.working_lags = None
+        self.source = self.slots = self.drives = None
 
     @classmethod
-    def of_working_lags(cls, lags, alpha, q, mach):
-        """Return the state of working lags y (8, N) (the module's constants) at (alpha, q)."""
-        state = cls(None, alpha, q, mach)
-        state.working_lags = lags
+    def of_slots(cls, source, slots, drives, mach):
+        """Return the state of ``source``'s slots 2..4 (a copy), its last inputs in ``drives``."""
+        state = cls(None, None, None, mach)
+        state.source, state.slots, state.drives = source, slots, drives
+        state.working_lags = slots[LAGS - 2]
         return state
+
+    @property
+    def alpha(self) -> np.ndarray:
+        """Return the angle of attack of each section at the last instant [rad], (N,)."""
+        if self._alpha is None:
+            self._alpha = self.slots[self.drives][_ALPHA_ROW]
+        return self._alpha
+
+    @property
+    def q(self) -> np.ndarray:
+        """Return the nondimensional pitch rate of each section at the last instant, (N,)."""
+        if self._q is None:
+            self._q = self.slots[self.drives][_Q_ROW]
+        return self._q
 
     @property
     def z(self) -> np.ndarray:
@@ -388,14 +406,17 @@ class BatchModel(Sections):
         # one copy of the slots 2..4: the driving inputs of both turns and the lags
         kept = self._slots[2:5].copy()
         kept.flags.writeable = False
-        drives = kept[_TURNS[self._turn].old - 2]
-        return BatchState.of_working_lags(kept[LAGS - 2], drives[_ALPHA_ROW], drives[_Q_ROW],
-                                          self._mach)
+        return BatchState.of_slots(self, kept, _TURNS[self._turn].old - 2, self._mach)
 
     @state.setter
     def state(self, value):
         if value is None:
             self.reset()
+            return
+        if getattr(value, 'source', None) is self:      # taken from this model: copied back
+            np.copyto(self._slots[_TURNS[self._turn].old], value.slots[value.drives])
+            np.copyto(self._lags, value.working_lags)
+            self._mach = value.mach
             return
         lags = getattr(value, 'working_lags', None)
         if lags is None or lags.shape != self._lags.shape:

@@ -9,12 +9,16 @@ Per step (a ``stepping.Step`` whose values are (fields, N) arrays):
   would convert every name at every publish) and published and logged as those
   bytes;
 - ``wrench``: ``geometry_msgs/WrenchStamped``, the sum over sections about the
-  frame origin (``wing.wing_wrench``), with ``density`` set and a span > 0;
+  frame origin (``wing.wing_wrench``), with ``density`` set and a span > 0,
+  published and logged as CDR bytes too (``publish_wrench``: rclpy's conversion
+  of a message costs more than the sum);
 - ``section_wrenches`` (``section_wrenches`` parameter): ``JointState`` named
   ``<section>/force_x`` .. ``<section>/torque_z``, each section's share of it.
 """
 
 from airfoil_ros.bag.joint_state_template import JointStateTemplate
+from airfoil_ros.bag.record import wrench_message
+from airfoil_ros.bag.rosbag2 import TemplateSerializer
 from airfoil_ros.interface import AIRLOADS_FRAME
 from airfoil_ros.wing import coefficient_wrench, field_names, flat_values, WRENCH_FIELDS
 import numpy as np
@@ -34,9 +38,11 @@ class WingOutputs:
         The fields of a section (``AIRLOADS_FIELDS``).
     qos : QoSProfile
         Of the outputs.
+    wrench_publisher : rclpy Publisher, optional
+        The node's ``wrench`` publisher (``publish_wrench``).
     """
 
-    def __init__(self, node, fields, qos):
+    def __init__(self, node, fields, qos, wrench_publisher=None):
         self._node = node
         wing = node.config.wing
         self.fields = fields
@@ -50,6 +56,8 @@ class WingOutputs:
         self._loads_rows = slice(fields.index('cn'), fields.index('cn') + 3)
         if tuple(fields[self._loads_rows]) != ('cn', 'cm', 'cc'):
             raise ValueError(f'fields {fields}: expected cn, cm, cc in a row')
+        self._wrench_publisher = wrench_publisher
+        self._wrench_cdr = TemplateSerializer(wrench_message(), _assign_wrench, 6, stamped=True)
         self._sections_publisher = self._section_wrenches = None
         if node.parameters.value('section_wrenches'):
             self._section_wrenches = JointStateTemplate(field_names(wing, WRENCH_FIELDS),
@@ -80,9 +88,9 @@ class WingOutputs:
 
     def _beyond(self, alpha, limit):
         """Return (section name, alpha) of the largest |alpha| when it exceeds ``limit``."""
-        index = int(np.argmax(np.abs(alpha)))
-        if abs(alpha[index]) <= limit:
-            return None
+        if -limit <= alpha.min() and alpha.max() <= limit:
+            return None                     # the usual case: two reductions
+        index = int(np.abs(alpha).argmax())
         return self._node.config.wing.names[index], float(alpha[index])
 
     def alpha_warning(self, alpha):
@@ -112,12 +120,25 @@ class WingOutputs:
             f'alpha = {alpha[index]:.4f} rad of section {names[index]!r} is beyond the table '
             f'[{low:.4f}, {high:.4f}] rad: its end values are held')
 
+    def publish_wrench(self, step):
+        """Publish and log the step's integrated wrench as CDR bytes (and the sections').
+
+        The bytes are those the log's serializer writes (``bag.record.log_topics``).
+        """
+        data = self._wrench_cdr(self.wrench(step), step.instant_ns)
+        self._wrench_publisher.publish(data)
+        if self._log is not None:
+            self._log.put(self._wrench_publisher.topic_name, step.instant_ns, data)
+
     def wrench(self, step):
         """Return the integrated wrench (six floats) of a step; publish and log the sections'."""
         config = self._node.config
         values = step.values
+        mach = values[self._mach_row]
+        if config.inputs.mode == 'joint_states':   # one Mach for all (``SectionInputs``)
+            mach = float(mach[0])
         total, sections = coefficient_wrench(
-            config.wing, values[self._loads_rows], values[self._mach_row],
+            config.wing, values[self._loads_rows], mach,
             config.airfoil.speed_of_sound, config.density,
             per_section=self._sections_publisher is not None)
         if self._sections_publisher is not None:
@@ -128,3 +149,10 @@ class WingOutputs:
         # six floats: the message's fields take them as they are and the log pickles
         # a tuple of floats several times faster than an ndarray
         return tuple(total.tolist())
+
+
+def _assign_wrench(message, values):
+    """Put the six floats (force x, y, z, torque x, y, z) into a WrenchStamped."""
+    wrench = message.wrench
+    (wrench.force.x, wrench.force.y, wrench.force.z,
+     wrench.torque.x, wrench.torque.y, wrench.torque.z) = values
