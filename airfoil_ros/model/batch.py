@@ -340,10 +340,11 @@ class BatchModel(Sections):
 
     Notes
     -----
-    A step costs a fixed number of numpy calls whatever N (about 11: the inputs
+    A step costs a fixed number of numpy calls whatever N (11: the inputs
     stacked and checked by one dot product, one matrix product for every driving
-    input, one product and one sum for the eight lags, one matrix product for
-    C_N, C_M and alpha_E, then C_C and C_D); the weights and output gains are
+    input, one product and one matrix product (a sum) for the eight lags, one
+    matrix product for C_N, C_M and alpha_E, then C_C, and C_D from one sine of
+    2 N values, a product and a difference); the weights and output gains are
     computed once per Mach and step and cached.
 
     Examples

@@ -65,12 +65,12 @@ def tick_costs(count, ticks=2000, repeats=3):
             sampled = clock()
             steps = stepper.tick(k * MS + config.inputs.delay_ns)    # its instant: k ms
             stepped = clock()
-            for step in steps:
-                np.copyto(by_section, step.values.T)            # as nodes.wing_outputs
+            for step in steps:       # as nodes.wing_outputs (one Mach: joint_states)
+                np.copyto(by_section, step.values.T)
                 template(step.instant_ns)
                 built = clock()
                 values = step.values
-                coefficient_wrench(config.wing, values[3:6], values[2],
+                coefficient_wrench(config.wing, values[3:6], float(values[2, 0]),
                                    config.airfoil.speed_of_sound, config.density)
                 spent['message'] += built - stepped
                 spent['wrench'] += clock() - built
