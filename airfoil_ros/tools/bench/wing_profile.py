@@ -163,7 +163,7 @@ def main(argv=None):
     parser.add_argument('--warmup', type=float, default=5.0)
     args = parser.parse_args(argv)
     figures = run_profile(args.sections, args.rate, args.duration, args.warmup)
-    print(f'airloads_node, {args.sections} sections at {args.rate:g} Hz, {args.duration:g} s '
+    print(f'airloads_node, {args.sections} section{"s" if args.sections != 1 else ""} at {args.rate:g} Hz, {args.duration:g} s '
           f'(last 3/4), load {os.getloadavg()[0]:.1f}: {figures["ticks"]} ticks for '
           f'{figures["periods"]} periods ({figures["missed"]} missed)')
     print('  tick thread CPU a period [us]: ' + ', '.join(
