@@ -163,9 +163,11 @@ def main(argv=None):
     parser.add_argument('--warmup', type=float, default=5.0)
     args = parser.parse_args(argv)
     figures = run_profile(args.sections, args.rate, args.duration, args.warmup)
-    print(f'airloads_node, {args.sections} section{"s" if args.sections != 1 else ""} at {args.rate:g} Hz, {args.duration:g} s '
-          f'(last 3/4), load {os.getloadavg()[0]:.1f}: {figures["ticks"]} ticks for '
-          f'{figures["periods"]} periods ({figures["missed"]} missed)')
+    plural = '' if args.sections == 1 else 's'
+    print(f'airloads_node, {args.sections} section{plural} at {args.rate:g} Hz, '
+          f'{args.duration:g} s (last 3/4), load {os.getloadavg()[0]:.1f}: '
+          f'{figures["ticks"]} ticks for {figures["periods"]} periods '
+          f'({figures["missed"]} missed)')
     print('  tick thread CPU a period [us]: ' + ', '.join(
         f'{name} {value:.0f}' for name, value in figures['cpu_us_a_period'].items()))
     print(f"  wall a period {figures['wall_us_a_period']:.0f} us; a tick: wall p50/p99 "
