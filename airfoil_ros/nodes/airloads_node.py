@@ -122,7 +122,7 @@ class AirloadsNode(Node):
         self._scalar_cdr = float64_serializer()
         self.airloads_topic = self._airloads_pub.topic_name
         if self.config.wing is not None:
-            self._wing = WingOutputs(self, self._fields, output_qos)
+            self._wing = WingOutputs(self, self._fields, output_qos, self._wrench_pub)
         self._open_log(output_qos)
         self._ticker.start()
         sim_time = self.get_parameter('use_sim_time').value
@@ -337,7 +337,7 @@ class AirloadsNode(Node):
             return
         self._airloads_pub.publish(data)
         if config.wrench:
-            self._publish_wrench(step.instant_ns, wing.wrench(step))
+            wing.publish_wrench(step)
         self._counts['published'] += 1
 
     def _publish_wrench(self, stamp_ns, wrench):
