@@ -32,9 +32,11 @@ from airfoil_ros.model.stall import build_model, StallParams
 from airfoil_ros.wing import SectionInputs, WingConfig
 import numpy as np
 
-# Instants a correction re-steps at most (100 instants: ~1 ms of CPU at 1 kHz); an
-# underrun longer than that keeps its extrapolated state (counted).
-CORRECTION_CAPACITY = 100
+# Instants a correction re-steps at most: 1 s at 1 kHz, as long as the tick's own
+# max_catch_up (1 s by default): after a longer stall the state is held anyway. An
+# underrun longer than that keeps its extrapolated state (counted). Measured: 20
+# instants ~0.26 ms of CPU, 100 ~1.9 ms, 300 ~3.3 ms, 1000 ~9 ms (under load 4-5).
+CORRECTION_CAPACITY = 1000
 # A correction longer than this re-steps in one vectorized ``advance_run``, a shorter
 # one instant by instant: in the tick loop numpy's calls run cold (about 5 us each on
 # the 2-core VM, 2 hot), so 20 instants cost about the same either way (doc/logging.md).

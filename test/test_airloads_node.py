@@ -6,6 +6,7 @@ import math
 import re
 
 from airfoil_ros.model import AirfoilParams, simulate
+from airfoil_ros.stepping import CORRECTION_CAPACITY
 import numpy as np
 import pytest
 from rclpy.parameter import Parameter
@@ -465,17 +466,19 @@ def test_a_sender_that_stops_is_extrapolated_then_held_with_a_warning(rig):
         tick = START_NS + k * 1_000_000
         rig.send_sample('inputs', tick - 1_000_000, names, [0.02 + 1e-3 * k, MACH, 0.001])
         rig.tick(expect_output=k > 3)
-    for _ in range(200):                            # the sender stopped: 200 ms, on time
+    stopped = CORRECTION_CAPACITY + 100
+    for _ in range(stopped):                        # the sender stopped: 1.1 s, on time
         assert rig.tick() is not None
     counts = rig.node.stepper.counts
-    assert counts['extrapolated'] == 200 - 1                 # 18 ms is the newest sample
-    assert counts['extrapolated_held'] == 200 - 1 - 10      # past the 10 ms limit
-    assert len(rig.node.stepper._provisional) <= 100 and counts['corrections_abandoned'] >= 1
+    assert counts['extrapolated'] == stopped - 1             # 18 ms is the newest sample
+    assert counts['extrapolated_held'] == stopped - 1 - 10  # past the 10 ms limit
+    assert len(rig.node.stepper._provisional) <= CORRECTION_CAPACITY
+    assert counts['corrections_abandoned'] >= 1
     status, values = rig.latest_diagnostics()
     assert _level(status) >= 1 and re.search(
         r'no input for \d+ ms: \d+ instants further than extrapolation_limit',
         status.message), status.message
-    assert float(values['extrapolation_max_ms']) >= 199.0
+    assert float(values['extrapolation_max_ms']) >= stopped - 1.0
 
 
 @pytest.mark.parametrize('rig', [{'input_mode': 'joint_states', 'mach': MACH}], indirect=True)
