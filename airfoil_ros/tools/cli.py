@@ -167,10 +167,14 @@ def build_parser():
                      'Model steps, for --sections N... (default 1 10 50 200 1000)')
     sub.add_argument('--wing-tick', action='store_true',
                      help="a wing node's tick, offline, part by part, for --sections N...")
+    sub.add_argument('--wing-profile', action='store_true',
+                     help="where a wing node's tick time goes, in real time, part by part "
+                     '(the first of --sections, default 200; the first of --rates; '
+                     '--duration)')
     sub.add_argument('--extrapolation', nargs='+', metavar='LOG',
                      help='replay logs of underrun_policy extrapolate with each '
-                     'extrapolation (hermite, quadratic, linear): errors by distance past '
-                     'the newest sample')
+                     'extrapolation (prediction, hermite, quadratic, linear): errors by '
+                     'distance past the newest sample')
     sub.add_argument('--set', action='append', metavar='NAME:=VALUE',
                      help='--node: another airloads_node parameter (repeatable)')
     sub.add_argument('--realtime-priority', type=int, default=0,

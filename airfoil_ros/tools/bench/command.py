@@ -33,6 +33,11 @@ def bench(args):
         if args.sections:
             argv += ['--sections', *map(str, args.sections)]
         return (batch if args.batch else wing_tick).main(argv)
+    if args.wing_profile:
+        from airfoil_ros.tools.bench import wing_profile
+        return wing_profile.main(['--sections', str((args.sections or [200])[0]),
+                                  '--rate', str((args.rates or [1000.0])[0]),
+                                  '--duration', str(args.duration)])
     if args.extrapolation:
         from airfoil_ros.tools.bench.extrapolation import main
         return main(args.extrapolation)
