@@ -208,7 +208,7 @@ class Predictor:
         if key != self._fit_key:
             self._fit_key, self._fit = key, self._fitted(samples, first, anchor, steps)
         fit = self._fit
-        if fit is None or not fit.on_grid(stamps, newest):
+        if fit is None or not fit.on_grid(samples, newest):
             return None
         values = samples.values
         last = np.array(values[newest - ORDER + 1:newest + 1], dtype=float)
@@ -228,24 +228,34 @@ class Predictor:
         if not prediction.better:
             self.rejected += 1
             return None
-        return _Fit(prediction, interval_ns, anchor)
+        return _Fit(prediction, interval_ns, anchor + samples.dropped, stamps[anchor])
 
 
 class _Fit:
-    """A prediction fitted at an anchor, and how far past it the stamps stay on its grid."""
+    """A prediction fitted at an anchor, and how far past it the stamps stay on its grid.
 
-    def __init__(self, prediction, interval_ns, anchor):
-        self.prediction, self.interval_ns, self.anchor = prediction, interval_ns, anchor
+    Indices are absolute (counted since the ring started: ``SampleBuffer.dropped``
+    plus the list index), so that a fit outlives the ring's compaction.
+    """
+
+    def __init__(self, prediction, interval_ns, anchor, origin_ns):
+        self.prediction, self.interval_ns = prediction, interval_ns
+        self.anchor, self.origin_ns = anchor, origin_ns     # absolute index, its stamp
         self.checked = anchor       # stamps up to here are on the grid
         self.off_grid = None        # the first that is not
 
-    def on_grid(self, stamps, newest):
-        """Whether the stamps from the anchor to ``newest`` lie on the grid (checked once each)."""
+    def on_grid(self, samples, newest):
+        """Whether the stamps from the anchor to ``newest`` (list index) lie on the grid.
+
+        Each stamp is checked once.
+        """
+        dropped, stamps = samples.dropped, samples.stamps
+        newest += dropped
         if self.off_grid is not None and newest >= self.off_grid:
             return False
-        origin, interval, tolerance = stamps[self.anchor], self.interval_ns, SPACING_TOLERANCE
+        origin, interval, tolerance = self.origin_ns, self.interval_ns, SPACING_TOLERANCE
         for index in range(self.checked + 1, newest + 1):
-            if abs(stamps[index] - origin - (index - self.anchor) * interval) > (
+            if abs(stamps[index - dropped] - origin - (index - self.anchor) * interval) > (
                     tolerance * interval):
                 self.off_grid = index
                 return False

@@ -476,7 +476,8 @@ def test_a_sender_that_stops_is_extrapolated_then_held_with_a_warning(rig):
     assert counts['corrections_abandoned'] >= 1
     status, values = rig.latest_diagnostics()
     assert _level(status) >= 1 and re.search(
-        r'no input for \d+ ms: \d+ instants further than extrapolation_limit',
+        r'\d+ instants further than extrapolation_limit past the newest sample, inputs held '
+        r'\(up to \d+ ms past it since start\)',
         status.message), status.message
     assert float(values['extrapolation_max_ms']) >= stopped - 1.0
 

@@ -111,11 +111,16 @@ def test_plausible_inputs_pass(name, value):
     (Window(log_error='failed: [Errno 28] No space left', published=5), ERROR,
      'logging failed: failed: [Errno 28]'),
     (Window(states_restored=1, published=5), ERROR, 'became non-finite 1 times'),
+    (Window(tick_failures=2, published=5), ERROR, '2 ticks failed: nothing stepped'),
+    (Window(beyond_limit=3, no_input_ms=25.4, published=5, underrun_policy='extrapolate'),
+     WARN, '3 instants further than extrapolation_limit past the newest sample, inputs '
+     'held (up to 25 ms past it since start)'),
     (Window(clock_problem='no /clock: x'), ERROR, 'no /clock: x'),
     (Window(step_error='step rejected: mach = 0.4 is outside', published=0), ERROR,
      'no output: step rejected: mach = 0.4'),
 ), ids=('ok', 'rejected', 'underrun', 'stale', 'dropped', 'rate-shortfall', 'duplicate',
-        'log-failed', 'state-restored', 'no-clock', 'held-mach-outside'))
+        'log-failed', 'state-restored', 'tick-failed', 'held-beyond-limit', 'no-clock',
+        'held-mach-outside'))
 def test_diagnostics_levels_and_reasons(window, level, reason):
     got_level, reasons = assess(window)
     assert got_level == level

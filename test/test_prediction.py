@@ -147,3 +147,23 @@ def test_aligned_inputs_extrapolate_the_demo_motion_by_the_prediction(noise):
             assert predicted[past][0] < 1e-7 and predicted[past][1] < 1e-6
     for past in (5, 10):     # the cubic's error grows as (distance)^4 and with the noise
         assert np.all(predicted[past] < 0.1 * cubic[past])
+
+
+def test_a_fit_outlives_the_rings_compaction():
+    # The ring deletes its old samples from the lists now and then (SampleBuffer.push:
+    # after ~5 s at 1 kHz with a 1 s horizon); a fit made before must index the same
+    # samples after (it indexed past the list: IndexError in a demo's tick).
+    samples = SampleBuffer(1_012 * MS)
+    predictor, fresh_rows = Predictor(JOINTS), []
+    for i in range(7000):
+        value = demo_pitch(np.array(i * 1e-3))
+        samples.push(i * MS, i * MS, tuple(float(v) for v in value), 50 * MS)
+        newest = len(samples.stamps) - 1
+        if i >= 200:
+            asked = predictor.samples_past(samples, newest, 10 * MS)
+            if samples.dropped and i % 500 == 0:      # against a fit made from nothing
+                fresh_rows.append((asked[1], Predictor(JOINTS).samples_past(
+                    samples, newest, 10 * MS)[1]))
+    assert samples.dropped > 0 and len(fresh_rows) >= 2
+    for rows, fresh in fresh_rows:
+        assert np.array_equal(np.array(rows), np.array(fresh))

@@ -52,7 +52,8 @@ class Window:
     underrun_policy: str = 'hold'
     pending: int = 0                           # wait: instants waiting for their samples
     beyond_limit: int = 0                      # extrapolate: instants held past the limit
-    no_input_ms: float = 0.0                   # the last step's distance past the newest sample
+    no_input_ms: float = 0.0                   # the furthest past the newest sample, since start
+    tick_failures: int = 0                     # ticks that raised: nothing stepped at them
     latency_warning: Optional[str] = None      # more than 1 % of samples later than the delay
     clock_steps: int = 0                       # sender clock steps (the ring restarted)
 
@@ -66,7 +67,7 @@ def assess(window):
     stale, while the logger
     drops messages, while the achieved rate is below ``rate_target * (1 -
     rate_margin)`` and while another node has the same name. ERROR when the
-    logger failed, a model state was restored, the clock jumped beyond
+    logger failed, a tick failed, a model state was restored, the clock jumped beyond
     ``max_catch_up``, the sample stream of a stamped mode stopped (its sender),
     or nothing is published although the node should publish (it ticked, every
     input had arrived, ``stale_policy`` is not stopping it), with the reason.
@@ -91,8 +92,9 @@ def assess(window):
     if window.underruns and window.underrun_policy != 'extrapolate':
         note(WARN, f'{window.underruns} input underruns')
     if window.beyond_limit:
-        note(WARN, f'no input for {window.no_input_ms:.0f} ms: {window.beyond_limit} instants '
-                   'further than extrapolation_limit past the newest sample, inputs held')
+        note(WARN, f'{window.beyond_limit} instants further than extrapolation_limit past the '
+                   f'newest sample, inputs held (up to {window.no_input_ms:.0f} ms past it since '
+                   'start)')
     if window.latency_warning:
         note(WARN, window.latency_warning)
     if window.clock_steps:
@@ -113,6 +115,9 @@ def assess(window):
         note(WARN, f'{window.duplicates} other node(s) with this fully qualified name')
     if window.log_error:
         note(ERROR, f'logging failed: {window.log_error}')
+    if window.tick_failures:
+        note(ERROR, f'{window.tick_failures} ticks failed: nothing stepped at them (the ROS '
+                    'log names the error)')
     if window.states_restored:
         note(ERROR, f'model state became non-finite {window.states_restored} times: '
                     'restored the last good state, nothing published for those ticks')
@@ -140,6 +145,8 @@ def _silence_reason(window):
                       'new as t - input_delay')
     if window.stopped_streams:
         causes.append('its inputs stopped')
+    if window.tick_failures:
+        causes.append('its ticks failed')
     if window.states_restored:
         causes.append('every step gave a non-finite state')
     return ', '.join(causes) or 'no step was taken'
@@ -241,7 +248,8 @@ class NodeDiagnostics:
             underrun_policy=aligned.underrun_policy if aligned is not None else 'hold',
             pending=len(aligned.pending) if aligned is not None else 0,
             beyond_limit=delta['beyond_limit'],
-            no_input_ms=node.stepper.last_beyond_ns * 1e-6,
+            no_input_ms=node.stepper.extrapolation_max_ns * 1e-6,
+            tick_failures=delta['tick_failures'],
             latency_warning=inputs.latency.warning if inputs.latency is not None else None,
             clock_steps=delta['clock_steps'])
 

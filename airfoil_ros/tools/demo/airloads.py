@@ -8,13 +8,15 @@ twice a second and the node's timing at the end. The inputs travel as a rig
 publishes them (``joint_states``, stamped) and the node runs at its defaults: it
 evaluates them 2 ms in the past (``input_delay``), interpolating cubically with the
 joint velocities (``interpolation hermite``), and steps an instant whose sample is
-late on time on inputs extrapolated up to ``extrapolation_limit`` (10 ms) past the
-newest sample, corrected when the sample arrives (``underrun_policy extrapolate``).
-Its loads are right while the input stream's stalls stay within that limit: on the
-idle 2-core development machine, C_N and C_M within 0.02 % rms of the model's
-(doc/benchmarks.md). ``--inputs topics`` uses the three Float64 topics. The demo
-ends with the live loads against the offline solution of the commanded motion at the same instants,
-and a plot of the last cycles beside the log.
+late on time on inputs predicted up to ``extrapolation_limit`` (10 ms) past the
+newest sample (``extrapolation prediction``), re-stepped when the sample arrives
+(``underrun_policy extrapolate``). Its loads are the model's while the input
+stream's stalls stay within that limit (doc/inputs_and_timing.md). ``--inputs
+topics`` uses the three Float64 topics. The demo ends with the live loads against
+the offline solution of the commanded motion at the same instants (over every load
+and without the instants held beyond the limit), a plot of the last cycles beside
+the log, and a verdict: whether the machine kept up. Exit code 1 when something
+failed (a node died or a tick failed, the log is unreadable, a foreign publisher).
 """
 
 import math
@@ -173,6 +175,10 @@ def run_demo(duration_s, mcap_path, print_line=print, inputs='joint_states'):
                           None if output == 'topics' else '/' + INPUT_TOPICS[inputs])
     if values:
         print_line(_verdict_line(values))
+        if _count(values, 'tick_failures'):
+            print_line(f"ERROR: {_count(values, 'tick_failures')} ticks of airloads_node "
+                       'failed (its ROS log above names the error)')
+            status = 1
     return status
 
 
