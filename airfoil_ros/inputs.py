@@ -763,8 +763,7 @@ class LatencyBudget:
         for suffix, histogram, late in (('', self.window, self.late_window),
                                         ('_total', self.total, self.late_total)):
             for name, percent in (('p50', 50), ('p99', 99), ('p999', 99.9)):
-                values[f'input_latency_{name}_ms{suffix}'] = round(
-                    histogram.percentile_us(percent) * 1e-3, 3)
+                values[f'input_latency_{name}_ms{suffix}'] = _latency_ms(histogram, percent)
             values[f'input_later_than_delay_percent{suffix}'] = (
                 round(100.0 * late / histogram.count, 3) if histogram.count else 'n/a')
         self.warning = self._warning(self.window, self.late_window)
@@ -779,5 +778,16 @@ class LatencyBudget:
         if not histogram.count or late <= 0.01 * histogram.count:
             return None
         covered = 100.0 * (1.0 - late / histogram.count)
+        needed = histogram.percentile_us(99.9)
         return (f'input_delay {self.delay_ns * 1e-6:g} ms covers {covered:.1f} % of samples; '
-                f'{histogram.percentile_us(99.9) * 1e-3 + 0.001:.3f} ms would cover 99.9 %')
+                + (f'{needed * 1e-3 + 0.001:.3f} ms would cover 99.9 %'
+                   if needed < histogram.limit_us else
+                   f'more than {histogram.limit_us * 1e-3:g} ms would be needed for 99.9 %'))
+
+
+def _latency_ms(histogram, percent):
+    """A latency percentile [ms]; '>= L' where it lies in the histogram's top bin L."""
+    value = histogram.percentile_us(percent)
+    if value >= histogram.limit_us:
+        return f'>= {histogram.limit_us * 1e-3:g}'
+    return round(value * 1e-3, 3)

@@ -39,6 +39,11 @@ class Histogram:
         if duration_ns > self.max_ns:
             self.max_ns = duration_ns
 
+    @property
+    def limit_us(self):
+        """Return the top bin [us]: a percentile there is only known to be at least this."""
+        return self._limit
+
     def percentile_us(self, percent):
         """Return the ``percent`` percentile [us], or NaN when empty."""
         if self.count == 0:

@@ -481,6 +481,12 @@ def test_latency_budget_reports_percentiles_the_late_share_and_the_delay_that_co
     figures = budget.figures()
     assert budget.warning is None and figures['input_later_than_delay_percent'] == 0.0
     assert figures['input_later_than_delay_percent_total'] == pytest.approx(1.5, abs=1e-9)
+    for i in range(1000):                       # 2 % beyond the histogram's 50 ms: not 50
+        budget.add(80 * MS if i % 50 == 0 else 500_000)
+    figures = budget.figures()
+    assert figures['input_latency_p999_ms'] == '>= 50' and figures[
+        'input_latency_p50_ms'] == pytest.approx(0.5, abs=1e-3)
+    assert budget.warning.endswith('more than 50 ms would be needed for 99.9 %')
 
 
 @pytest.mark.parametrize('burst', (65, 1000), ids=('65', '1000'))
