@@ -786,7 +786,7 @@ class LatencyBudget:
 
 
 def _latency_ms(histogram, percent):
-    """A latency percentile [ms]; '>= L' where it lies in the histogram's top bin L."""
+    """Return a latency percentile [ms]; '>= L' where it lies in the top bin L."""
     value = histogram.percentile_us(percent)
     if value >= histogram.limit_us:
         return f'>= {histogram.limit_us * 1e-3:g}'
